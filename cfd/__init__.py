@@ -1,0 +1,1 @@
+"""Quasi-steady 2D flow through the port and reed gap."""

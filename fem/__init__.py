@@ -1,0 +1,1 @@
+"""Kirchhoff plate FEM of the reed (scikit-fem)."""

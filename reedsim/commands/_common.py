@@ -1,0 +1,66 @@
+"""Helpers shared by the subcommands: case argument, output folder, JSON printing."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from reedsim.case import Case, CaseError, load
+
+VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}
+
+
+def add_case_argument(parser) -> None:
+    parser.add_argument("case", nargs="?", default=None,
+                        help="case file (TOML); default: the embedded default case")
+
+
+def load_case(args) -> Case:
+    return load(args.case)
+
+
+def jsonable(obj):
+    """Plain JSON types; NaN and inf become null."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def print_json(obj) -> None:
+    sys.stdout.write(json.dumps(jsonable(obj), indent=2) + "\n")
+
+
+def output_dir(path: str | None) -> Path | None:
+    """Create (or check) an output folder; an unwritable one is a clear error."""
+    if path is None:
+        return None
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
+        probe.close()
+    except OSError as exc:
+        raise CaseError(f"{out}: output folder is not writable ({exc.strerror})") from None
+    return out
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write a text file via a temporary file and a rename: never half-written."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,245 @@
+"""The case-file schema: every section and key, its type, unit, default and meaning.
+
+This table is the contract users and later stages rely on. The unit is in the key
+name (``_m``, ``_pa``, ``_k``, ...). ``docs/case.md`` is generated from it
+(``python -m reedsim.schema``), so the docs and the validator cannot drift apart.
+
+A key with ``default=REQUIRED`` must be given; ``optional=True`` means it may be
+absent, which is a meaning of its own (``stop_lift_m`` absent: no stop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+REQUIRED = object()
+
+VALVES = ("suction_valve", "discharge_valve")
+
+
+@dataclass(frozen=True)
+class Key:
+    """One case key: name, Python type, default, and what values are allowed."""
+
+    name: str
+    kind: type
+    default: object = REQUIRED
+    doc: str = ""
+    check: str | None = None  # "positive", "nonnegative", "fraction", "unit", "open_fraction"
+    choices: tuple = ()
+    optional: bool = False
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED and not self.optional
+
+
+def _f(name, doc, default=REQUIRED, check="positive", optional=False):
+    return Key(name, float, default, doc, check, (), optional)
+
+
+def _s(name, doc, default=REQUIRED, choices=(), optional=False):
+    return Key(name, str, default, doc, None, tuple(choices), optional)
+
+
+def _i(name, doc, default=REQUIRED, check="positive"):
+    return Key(name, int, default, doc, check)
+
+
+def _b(name, doc, default):
+    return Key(name, bool, default, doc)
+
+
+OPERATING_POINT = [
+    _s("refrigerant", "CoolProp fluid name, e.g. R600a, R134a, R290"),
+    _f("evaporating_temperature_k", "saturated evaporating temperature (dew point)"),
+    _f("condensing_temperature_k", "saturated condensing temperature (dew point)"),
+    _f("suction_temperature_k", "gas temperature at the compressor inlet (rating point)"),
+    _f("liquid_temperature_k", "liquid temperature at the expansion device (rating point)"),
+    _f("speed_hz", "shaft speed (revolutions per second)"),
+]
+
+COMPRESSOR = [
+    _f("bore_m", "cylinder bore"),
+    _f("stroke_m", "piston stroke (twice the crank radius)"),
+    _f("connecting_rod_m", "connecting rod length, centre to centre"),
+    _f("clearance_volume_m3", "cylinder volume at top dead centre (dead volume incl. ports)"),
+    _f("mechanical_efficiency", "shaft power = indicated power / this", check="open_fraction"),
+    _f("motor_efficiency", "electrical power = shaft power / this", check="open_fraction"),
+]
+
+CYLINDER = [
+    _s("gas_model", "cylinder gas: 'real' (CoolProp tables), 'ideal' (ideal gas with the "
+       "suction-state cp), 'polytropic' (p V^n = const between valve events, as in Bhakta "
+       "et al. 2012)", "real", ("real", "ideal", "polytropic")),
+    _f("polytropic_exponent", "exponent n of the 'polytropic' gas model", 1.1),
+    _s("heat_transfer", "cylinder wall heat transfer: 'none' or 'adair' (Adair, Qvale and "
+       "Pearson 1972, Nu = 0.053 Re^0.8 Pr^0.6)", "adair", ("none", "adair")),
+    _f("wall_temperature_k", "cylinder wall temperature for heat transfer", 345.0),
+    _f("piston_gap_m", "radial piston-cylinder clearance for leakage (0: no leakage)", 0.0,
+       check="nonnegative"),
+    _f("piston_length_m", "length of the piston skirt sealing the gap", 0.015),
+]
+
+SUCTION_HEATING = [
+    _f("shell_temperature_k", "gas temperature inside the shell / muffler wall", 350.0),
+    _f("effectiveness", "heating effectiveness: T_in = T_suc + eps (T_shell - T_suc); "
+       "0 gives the cylinder the rating suction temperature", 0.5, check="fraction"),
+]
+
+
+def _line(side):
+    return [
+        _f("plenum_volume_m3", f"{side} plenum (muffler / chamber) volume; absent: the valve "
+           "sees the boundary pressure directly", optional=True),
+        _f("line_diameter_m", f"diameter of the line joining the {side} plenum to the shell",
+           0.004),
+        _f("line_length_m", "length of that line (its inertance)", 0.03),
+        _f("loss_coefficient", "total-pressure loss coefficient of that line", 1.5,
+           check="nonnegative"),
+        _s("pressure_trace_file", f"CSV with columns crank_angle_deg, pressure_pa: a measured "
+           f"{side} pressure used as the valve's boundary instead of the plenum", optional=True),
+    ]
+
+
+VALVE = [
+    _f("stop_lift_m", "lift of the stop above the seat at the port centre; absent: no stop",
+       optional=True, check=None),
+    _f("preload_n", "preload pressing the reed on its seat, at the port", 0.0, "nonnegative"),
+    _f("damping_ratio", "modal viscous damping ratio (structural plus gas)", 0.03,
+       "nonnegative"),
+    _f("seat_restitution", "coefficient of restitution at the seat", 0.3, "fraction"),
+    _f("stop_restitution", "coefficient of restitution at the stop", 0.3, "fraction"),
+    _f("contact_rest_speed_m_s", "impacts slower than this come to rest on the seat or stop",
+       1e-3),
+    _s("structure", "reed stiffness and mass: 'beam' (Euler-Bernoulli cantilever) or 'plate' "
+       "(Kirchhoff plate FEM)", "beam", ("beam", "plate")),
+    _i("modes", "number of structural modes in the valve model ('plate' only)", 1),
+    _f("leakage_gap_m", "equivalent gap of a closed valve for leakage (0: tight)", 0.0,
+       "nonnegative"),
+    _s("stiction", "seat adhesion: 'none' or 'squeeze_film' (oil film over the seat land)",
+       "none", ("none", "squeeze_film")),
+    _f("oil_viscosity_pa_s", "oil viscosity for stiction and oil-film damping", 0.01),
+    _f("oil_film_thickness_m", "oil film thickness on the seat land at rest", 5e-6),
+]
+
+REED = [
+    _s("shape", "'rectangle', 'tongue' (straight sides, semicircular tip of radius width/2), "
+       "'necked_tongue' (tongue with a narrower neck near the clamp), or 'file' (CAD)",
+       "tongue", ("rectangle", "tongue", "necked_tongue", "file")),
+    _s("file", "CAD file of the reed (STEP, STL or DXF), relative to the case file",
+       optional=True),
+    _s("file_unit", "unit of lengths in the CAD file when it has none (STL): 'm', 'mm', 'in'",
+       optional=True, choices=("m", "mm", "um", "cm", "in")),
+    _f("free_length_m", "free length from the clamp line to the tip"),
+    _f("width_m", "reed width (of the straight part)"),
+    _f("thickness_m", "reed thickness"),
+    _f("neck_width_m", "width of the neck ('necked_tongue')", optional=True),
+    _f("neck_length_m", "length of the neck from the clamp line ('necked_tongue')",
+       optional=True),
+    _f("fillet_radius_m", "fillet radius at the neck shoulders ('necked_tongue')", 0.0005,
+       "nonnegative"),
+]
+
+MATERIAL = [
+    _f("youngs_modulus_pa", "Young's modulus"),
+    _f("poisson_ratio", "Poisson's ratio", check="open_fraction"),
+    _f("density_kg_m3", "density"),
+    _f("endurance_limit_pa", "bending fatigue (endurance) limit for the fatigue margin", 6.0e8),
+]
+
+PORT = [
+    _f("diameter_m", "port diameter"),
+    _f("center_from_clamp_m", "distance from the clamp line to the port centre, along the reed"),
+    _f("seat_land_width_m", "radial width of the seat land around the port", check="nonnegative"),
+]
+
+MESH = [
+    _f("element_size_m", "target triangle size away from clamp and port", 0.0005),
+    _f("refined_size_m", "target size near the clamp line and the port edge", 0.00025),
+    _i("order", "triangle order (1 linear, 2 quadratic)", 1),
+]
+
+FEM = [
+    _s("element", "plate element: 'morley' (fast) or 'argyris' (accurate)", "morley",
+       ("morley", "argyris")),
+    _i("modes", "number of modes computed", 6),
+]
+
+FLOW = [
+    _s("backend", "effective flow and force areas against lift: 'analytic' (textbook reed "
+       "over a port), 'potential' (free-streamline solver), 'navier_stokes' (laminar viscous "
+       "solver). `flow = \"potential\"` in the valve table is shorthand for this key",
+       "analytic", ("analytic", "potential", "navier_stokes")),
+    _s("section", "flow section: 'axisymmetric' (disk over a round port) or 'planar'",
+       "axisymmetric", ("axisymmetric", "planar")),
+    _f("reynolds_number", "port Reynolds number of the viscous solve (laminar)", 500.0),
+    _i("lifts", "number of lifts in the flow table", 10),
+]
+
+SOLVER = [
+    _f("periodic_tolerance", "relative cycle-to-cycle change for periodic steady state", 1e-4),
+    _i("max_cycles", "give up if not periodic after this many revolutions", 80),
+    _f("relative_tolerance", "step-size control tolerance of the integrator", 1e-6),
+    _f("max_step_deg", "largest integration step in crank angle", 0.5),
+    _i("output_points", "samples per revolution in the reported traces", 1440),
+]
+
+SECTIONS: dict[str, list[Key]] = {
+    "operating_point": OPERATING_POINT,
+    "compressor": COMPRESSOR,
+    "cylinder": CYLINDER,
+    "suction_heating": SUCTION_HEATING,
+    "suction_line": _line("suction"),
+    "discharge_line": _line("discharge"),
+}
+for _valve in VALVES:
+    SECTIONS[_valve] = VALVE
+    SECTIONS[f"{_valve}.reed"] = REED
+    SECTIONS[f"{_valve}.material"] = MATERIAL
+    SECTIONS[f"{_valve}.port"] = PORT
+    SECTIONS[f"{_valve}.mesh"] = MESH
+    SECTIONS[f"{_valve}.fem"] = FEM
+    SECTIONS[f"{_valve}.flow"] = FLOW
+SECTIONS["solver"] = SOLVER
+
+#: sections that may be left out entirely (all their keys have defaults)
+OPTIONAL_SECTIONS = frozenset(
+    name for name, keys in SECTIONS.items() if not any(k.required for k in keys)
+)
+
+
+def _markdown() -> str:
+    lines = [
+        "# Case file reference",
+        "",
+        "Generated from `reedsim/schema.py` by `python -m reedsim.schema`; do not edit by hand.",
+        "SI units throughout; the unit is in each key's name. `required` keys must be given;",
+        "`optional` keys may be absent, which has the meaning stated.",
+        "",
+    ]
+    seen = set()
+    for section, keys in SECTIONS.items():
+        generic = section
+        for valve in VALVES:
+            generic = generic.replace(valve, "<valve>")
+        if generic in seen:
+            continue
+        seen.add(generic)
+        lines += [f"## `[{generic}]`", "", "| key | type | default | meaning |", "|---|---|---|---|"]
+        for k in keys:
+            if k.default is REQUIRED:
+                default = "optional" if k.optional else "required"
+            else:
+                default = repr(k.default)
+            extra = f" One of {', '.join(map(repr, k.choices))}." if k.choices else ""
+            lines.append(f"| `{k.name}` | {k.kind.__name__} | {default} | {k.doc}.{extra} |")
+        lines.append("")
+    lines.append("`<valve>` is `suction_valve` or `discharge_valve`.")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    sys.stdout.write(_markdown())

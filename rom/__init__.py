@@ -1,0 +1,1 @@
+"""Reduced-order valve model inside a compressor cycle simulator."""

@@ -1,0 +1,318 @@
+"""Steady incompressible Navier-Stokes core: Taylor-Hood P2/P1, Newton, continuation in Re.
+
+Non-dimensional equations (lengths by a reference length, velocity by a reference speed,
+pressure by rho U^2, viscosity 1/Re):
+
+    (u . grad) u + grad p - (1/Re) lap u = 0,    div u = 0.
+
+Planar (x, y) or axisymmetric (r, z) without swirl; in the axisymmetric case every integral
+carries the weight r, the vector Laplacian has the extra term -u_r / r^2 and the divergence
+the term u_r / r. Weak form (Laplacian, "do-nothing" form):
+
+    (1/Re) (grad u, grad v) [+ (1/Re) (u_r / r^2, v_r)] + ((u . grad) u, v) - (p, div v) = 0
+    (q, div u) = 0
+
+so that free boundaries (``outlet`` tags) carry the pseudo-traction condition
+(1/Re) du/dn - p n = 0 (Heywood, Rannacher & Turek, Int. J. Numer. Meth. Fluids 22 (1996)
+325-352), which a developed profile satisfies exactly with p = 0: that is the sense of
+"traction-free outlet" here. Dirichlet velocity on the tagged boundaries, ``u_x = 0`` on
+symmetry lines and on the axis r = 0 (which must be vertical lines x = const).
+
+Newton's method with backtracking on the residual norm and continuation in Re (Stokes start,
+geometric Re steps, halved on failure); direct sparse solves (SuperLU via scipy).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geometry.errors import ReedsimError
+
+logger = logging.getLogger(__name__)
+
+VelocityData = Callable[[np.ndarray], np.ndarray] | None
+
+
+class NavierStokesError(ReedsimError, ValueError):
+    """Invalid input to the Navier-Stokes backend (names the field and what was expected)."""
+
+
+class NavierStokesConvergenceError(ReedsimError, RuntimeError):
+    """Newton/continuation did not converge (the message says where, e.g. which lift)."""
+
+
+@dataclass(frozen=True)
+class FlowProblem:
+    """Boundary-value problem on a tagged :class:`skfem.MeshTri`.
+
+    ``velocity_bc`` maps a boundary tag to a function of the points ``x`` (2, n) returning the
+    velocity (2, n), or to ``None`` for no slip. ``symmetry`` tags get ``u_x = 0`` (natural
+    condition on the tangential component). Tags in neither are free (do-nothing) boundaries.
+    ``pin_pressure`` fixes one pressure value when no boundary is free.
+    """
+
+    mesh: object
+    axisymmetric: bool = False
+    velocity_bc: Mapping[str, VelocityData] = field(default_factory=dict)
+    symmetry: tuple[str, ...] = ()
+    pin_pressure: bool = False
+
+    def __post_init__(self):
+        known = set(self.mesh.boundaries or {})
+        for tag in list(self.velocity_bc) + list(self.symmetry):
+            if tag not in known:
+                raise NavierStokesError(
+                    f"boundary '{tag}' is not a tag of the mesh (tags: {sorted(known)})")
+
+
+@dataclass(frozen=True)
+class FlowSolution:
+    """Converged steady state, non-dimensional."""
+
+    problem: FlowProblem
+    basis_u: object = field(repr=False)
+    basis_p: object = field(repr=False)
+    velocity: np.ndarray = field(repr=False)
+    pressure: np.ndarray = field(repr=False)
+    reynolds_number: float = 0.0
+    newton_iterations: int = 0
+    continuation: tuple[float, ...] = ()
+    wall_time_s: float = 0.0
+
+    @property
+    def n_unknowns(self) -> int:
+        return int(self.velocity.size + self.pressure.size)
+
+    def velocity_at(self, x: np.ndarray) -> np.ndarray:
+        """Velocity (2, n) at points ``x`` (2, n)."""
+        return self.basis_u.interpolator(self.velocity)(np.asarray(x, dtype=float))
+
+    def pressure_at(self, x: np.ndarray) -> np.ndarray:
+        """Pressure (n,) at points ``x`` (2, n)."""
+        return self.basis_p.interpolator(self.pressure)(np.asarray(x, dtype=float))
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Tolerances of the nonlinear solve (non-dimensional)."""
+
+    tolerance: float = 1e-10  # on the max-norm of the velocity update and of the residual
+    max_iterations: int = 12  # per continuation step
+    first_reynolds: float = 25.0  # first continuation step after Stokes
+    growth: float = 3.0  # Re ratio between continuation steps
+    min_ratio: float = 1.02  # give up when the step ratio falls below this
+
+
+# ---------------------------------------------------------------------------------------------
+# assembly
+# ---------------------------------------------------------------------------------------------
+
+
+def _forms(axisymmetric: bool):
+    from skfem import BilinearForm, LinearForm
+    from skfem.helpers import ddot, div, dot, grad
+
+    def weight(w):
+        return w.x[0] if axisymmetric else 1.0
+
+    def advect(a, b):  # (a . grad) b, components i: a_j d_j b_i
+        return np.einsum("j...,ij...->i...", np.asarray(a), b.grad)
+
+    @BilinearForm
+    def viscous(u, v, w):
+        out = ddot(grad(u), grad(v)) * weight(w)
+        if axisymmetric:
+            out = out + u[0] * v[0] / w.x[0]
+        return out
+
+    @BilinearForm
+    def divergence(u, q, w):
+        d = div(u) * weight(w)
+        if axisymmetric:
+            d = d + u[0]
+        return -q * d
+
+    @BilinearForm
+    def convection_jacobian(du, v, w):
+        u = w["u"]
+        return dot(advect(u, du) + advect(du, u), v) * weight(w)
+
+    @LinearForm
+    def convection_residual(v, w):
+        u = w["u"]
+        return dot(advect(u, u), v) * weight(w)
+
+    return viscous, divergence, convection_jacobian, convection_residual
+
+
+class _System:
+    """Assembled constant blocks and the Dirichlet split of one problem."""
+
+    def __init__(self, problem: FlowProblem):
+        from skfem import Basis, ElementTriP1, ElementTriP2, ElementVector, asm
+
+        self.problem = problem
+        mesh = problem.mesh
+        self.basis_u = Basis(mesh, ElementVector(ElementTriP2()), intorder=5)
+        self.basis_p = self.basis_u.with_element(ElementTriP1())
+        self.nu, self.np_ = self.basis_u.N, self.basis_p.N
+        forms = _forms(problem.axisymmetric)
+        self.viscous, self.divergence, self.jac_form, self.res_form = forms
+        self.K = asm(self.viscous, self.basis_u).tocsr()
+        self.B = asm(self.divergence, self.basis_u, self.basis_p).tocsr()
+        self.x0, fixed = self._dirichlet()
+        n = self.nu + self.np_
+        self.fixed = fixed
+        self.free = np.setdiff1d(np.arange(n), fixed)
+
+    def _dirichlet(self):
+        p, bu = self.problem, self.basis_u
+        x = np.zeros(self.nu + self.np_)
+        fixed = []
+        for tag in p.symmetry:
+            self._check_vertical(tag)
+            fixed.append(bu.get_dofs(tag).all("u^1"))
+        # no-slip last so that walls win at corners shared with an inflow
+        order = sorted(p.velocity_bc, key=lambda t: p.velocity_bc[t] is None)
+        for tag in order:
+            data = p.velocity_bc[tag]
+            dofs = bu.get_dofs(tag)
+            for comp, name in enumerate(("u^1", "u^2")):
+                d = dofs.all(name)
+                x[d] = 0.0 if data is None else np.asarray(data(bu.doflocs[:, d]))[comp]
+                fixed.append(d)
+        if p.pin_pressure:
+            fixed.append(np.array([self.nu]))
+        fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=np.int64)
+        return x, fixed
+
+    def _check_vertical(self, tag):
+        mesh = self.problem.mesh
+        f = mesh.boundaries[tag]
+        xs = mesh.p[0, mesh.facets[:, f]]
+        if np.ptp(xs) > 1e-9 * max(1.0, float(np.ptp(mesh.p[0]))):
+            raise NavierStokesError(
+                f"symmetry/axis boundary '{tag}' must be a vertical line x = const "
+                f"(x spans {xs.min():.3g} to {xs.max():.3g})")
+
+    def residual_and_jacobian(self, x, viscosity, *, jacobian=True):
+        import scipy.sparse as sp
+        from skfem import asm
+
+        u, p = x[: self.nu], x[self.nu:]
+        w = self.basis_u.interpolate(u)
+        ru = viscosity * (self.K @ u) + asm(self.res_form, self.basis_u, u=w) + self.B.T @ p
+        r = np.concatenate([ru, self.B @ u])
+        if not jacobian:
+            return r, None
+        A = viscosity * self.K + asm(self.jac_form, self.basis_u, u=w)
+        J = sp.bmat([[A, self.B.T], [self.B, None]], format="csr")
+        return r, J
+
+    def stokes(self, viscosity):
+        import scipy.sparse as sp
+
+        J = sp.bmat([[viscosity * self.K, self.B.T], [self.B, None]], format="csr")
+        x = self.x0.copy()
+        r = J @ x
+        x[self.free] = _lu_solve(J[self.free][:, self.free], -r[self.free])
+        return x
+
+
+def _lu_solve(A, b):
+    from scipy.sparse.linalg import splu
+
+    return splu(A.tocsc(), permc_spec="COLAMD").solve(b)
+
+
+# ---------------------------------------------------------------------------------------------
+# nonlinear solve
+# ---------------------------------------------------------------------------------------------
+
+
+def _newton(system: _System, x, viscosity, opts: NewtonOptions):
+    """Return (x, iterations) or (None, iterations) if Newton fails at this viscosity."""
+    free = system.free
+    r, J = system.residual_and_jacobian(x, viscosity)
+    rnorm = float(np.max(np.abs(r[free])))
+    for it in range(1, opts.max_iterations + 1):
+        dx = np.zeros_like(x)
+        dx[free] = _lu_solve(J[free][:, free], -r[free])
+        step = 1.0
+        while True:
+            trial = x + step * dx
+            r_t, _ = system.residual_and_jacobian(trial, viscosity, jacobian=False)
+            rn_t = float(np.max(np.abs(r_t[free])))
+            if np.isfinite(rn_t) and (rn_t < rnorm or rn_t < opts.tolerance or step < 0.2):
+                break
+            step *= 0.5
+        if not np.isfinite(rn_t) or (step < 0.2 and rn_t > rnorm):
+            logger.debug("Newton: residual grew (%.3e -> %.3e)", rnorm, rn_t)
+            return None, it
+        x = trial
+        du = step * float(np.max(np.abs(dx[: system.nu])))
+        logger.debug("Newton it %d: |du| %.3e |r| %.3e step %.2f", it, du, rn_t, step)
+        if du <= opts.tolerance * max(1.0, float(np.max(np.abs(x[: system.nu])))) \
+                and rn_t <= 1e3 * opts.tolerance:
+            return x, it
+        r, J = system.residual_and_jacobian(x, viscosity)
+        rnorm = rn_t
+    return None, opts.max_iterations
+
+
+def solve(problem: FlowProblem, reynolds_number: float, *, options: NewtonOptions | None = None,
+          where: str = "") -> FlowSolution:
+    """Steady solution at ``reynolds_number`` by continuation from Stokes flow.
+
+    ``where`` is added to the convergence error message (e.g. ``"lift 0.5 mm"``).
+    """
+    opts = options or NewtonOptions()
+    re_target = float(reynolds_number)
+    if not (np.isfinite(re_target) and re_target > 0.0):
+        raise NavierStokesError(f"Reynolds number must be positive and finite, got {re_target}")
+    t0 = time.perf_counter()
+    system = _System(problem)
+    x = system.stokes(1.0 / re_target)
+    total, path = 0, []
+    re_now = 0.0
+    ratio = opts.growth
+    while re_now < re_target:
+        re_next = min(re_target, opts.first_reynolds if re_now == 0.0 else re_now * ratio)
+        x_new, its = _newton(system, x, 1.0 / re_next, opts)
+        total += its
+        if x_new is None:
+            if re_now == 0.0:
+                opts = NewtonOptions(**{**opts.__dict__, "first_reynolds": re_next / 2.0})
+                if re_next < 1.0:
+                    _fail(where, re_next, re_now)
+                continue
+            ratio = np.sqrt(ratio)
+            if ratio < opts.min_ratio:
+                _fail(where, re_next, re_now)
+            continue
+        x, re_now = x_new, re_next
+        path.append(re_now)
+        ratio = min(opts.growth, ratio * ratio)
+    return FlowSolution(problem=problem, basis_u=system.basis_u, basis_p=system.basis_p,
+                        velocity=x[: system.nu], pressure=x[system.nu:],
+                        reynolds_number=re_target, newton_iterations=total,
+                        continuation=tuple(path), wall_time_s=time.perf_counter() - t0)
+
+
+def _fail(where, re_next, re_now):
+    at = f" at {where}" if where else ""
+    raise NavierStokesConvergenceError(
+        f"Navier-Stokes Newton iteration did not converge{at}: stuck at Re = {re_next:.4g} "
+        f"(last converged Re = {re_now:.4g}); refine the mesh or lower "
+        "[<valve>.flow] reynolds_number")
+
+
+def boundary_points(mesh, tags: Sequence[str]) -> np.ndarray:
+    """Unique mesh nodes (2, n) on the given boundary tags."""
+    nodes = np.unique(np.concatenate([mesh.facets[:, mesh.boundaries[t]].ravel() for t in tags]))
+    return mesh.p[:, nodes]

@@ -35,7 +35,8 @@ class CaseError(ReedsimError, ValueError):
 
 DEFAULT_CASE_NAME = "default_case.toml"
 
-_KIND_WORDS = {float: "a number", int: "an integer", str: "a string", bool: "true or false"}
+_KIND_WORDS = {float: "a number", int: "an integer", str: "a string", bool: "true or false",
+               list: "an array [x, y] of two numbers"}
 _CHECK_WORDS = {
     "positive": "a number > 0",
     "nonnegative": "a number >= 0",
@@ -250,10 +251,14 @@ def _check_key(source: str, section: str, key: Key, value):
         if key.optional:
             return None
         raise _err(source, where, f"missing key (expected {_expected(key)})")
+    if key.kind is list and isinstance(value, tuple):  # a frozen point, re-validated
+        value = list(value)
     if key.kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, key.kind) or (key.kind is not bool and isinstance(value, bool)):
         raise _err(source, where, f"expected {_expected(key)}, got {value!r}")
+    if key.kind is list:
+        return _check_point(source, where, value)
     if key.kind is float and not math.isfinite(value):
         raise _err(source, where, f"expected a finite number, got {value!r}")
     if key.choices and value not in key.choices:
@@ -262,6 +267,14 @@ def _check_key(source: str, section: str, key: Key, value):
     if key.check and key.kind in (float, int) and not _passes(key.check, value):
         raise _err(source, where, f"expected {_CHECK_WORDS[key.check]}, got {value!r}")
     return value
+
+
+def _check_point(source: str, where: str, value) -> tuple[float, float]:
+    """An array key (kind ``list``): exactly two finite numbers, frozen as a tuple."""
+    if len(value) != 2 or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                  and math.isfinite(v) for v in value):
+        raise _err(source, where, f"expected an array [x, y] of two numbers, got {value!r}")
+    return (float(value[0]), float(value[1]))
 
 
 def _passes(check: str, value) -> bool:
@@ -307,6 +320,9 @@ def _check_valve(source: str, name: str, valve: dict, base_dir: Path) -> None:
     if stop is not None and stop <= 0:
         raise _err(source, f"{name}.stop_lift_m",
                    f"expected a stop above the seat (a lift > 0 m), got {stop!r}")
+    if ("clamp_point_1" in reed) != ("clamp_point_2" in reed):
+        raise _err(source, f"{name}.reed.clamp_point_2", "expected both clamp_point_1 and "
+                   "clamp_point_2 (the clamp line's two ends) or neither")
     if reed["shape"] == "file":
         if "file" not in reed:
             raise _err(source, f"{name}.reed.file", "missing key (shape = 'file' needs a file)")

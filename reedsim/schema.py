@@ -139,6 +139,11 @@ REED = [
        optional=True),
     _f("fillet_radius_m", "fillet radius at the neck shoulders ('necked_tongue')", 0.0005,
        "nonnegative"),
+    Key("clamp_point_1", list, doc="one end of the clamp line, [x, y] in the CAD file's units "
+        "and frame ('file' only; absent: the DXF CLAMP layer, else the outline edge at the "
+        "smallest x)", optional=True),
+    Key("clamp_point_2", list, doc="the other end of the clamp line (with clamp_point_1)",
+        optional=True),
 ]
 
 MATERIAL = [

@@ -1,0 +1,290 @@
+"""The flow table (cfd -> rom): effective flow and force areas against lift, in 3D units.
+
+One table per (valve, backend, section), as defined in ``docs/interfaces.md`` ("Flow table"):
+``lift_m`` from 0 to the top of the range, ``effective_flow_area_m2`` (``A_ef``),
+``effective_force_area_m2`` (``A_fe``), with ``A_ef(0) = 0`` and ``A_fe(0)`` the backend's
+limit. Planar sections are turned into 3D areas with the 2D -> 3D rule: per-unit-depth values
+times half the port perimeter, ``pi d / 2``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cfd.errors import FlowError
+from cfd.registry import SectionFlow, get_backend, port_area_3d
+from geometry.errors import GeometryError
+from geometry.sections import KINDS, flow_section
+
+logger = logging.getLogger(__name__)
+
+#: top of the lift range without a stop, as a fraction of the port diameter
+LIFT_RANGE_WITHOUT_STOP = 0.4
+
+
+@dataclass(frozen=True, eq=False)
+class FlowTable:
+    """Effective flow and force areas against lift (3D units, ``docs/interfaces.md``).
+
+    Attributes:
+        lift_m: increasing lifts, the first is 0.
+        effective_flow_area_m2: ``A_ef = mdot / sqrt(2 rho0 dp0)``; 0 at lift 0.
+        effective_force_area_m2: ``A_fe = F / dp0``; the backend's limit at lift 0.
+        backend: backend name (``"potential"``, ``"navier_stokes"``).
+        section: ``"planar"`` or ``"axisymmetric"`` (what was actually solved).
+        reynolds_number: ``U_port d / nu`` of a viscous solve, ``None`` for potential flow.
+        geometry_hash: hash of the geometry and solver options behind the table.
+        port_area_m2: ``pi d^2 / 4``.
+        port_diameter_m: ``d``.
+        notes: statements about the table (e.g. a section fallback), for reports.
+        info: per-lift diagnostics from the backend (JSON-serialisable).
+    """
+
+    lift_m: np.ndarray
+    effective_flow_area_m2: np.ndarray
+    effective_force_area_m2: np.ndarray
+    backend: str
+    section: str
+    reynolds_number: float | None
+    geometry_hash: str
+    port_area_m2: float
+    port_diameter_m: float
+    notes: tuple[str, ...] = ()
+    info: tuple[dict, ...] = field(default=(), repr=False)
+
+    def __post_init__(self):
+        for name in ("lift_m", "effective_flow_area_m2", "effective_force_area_m2"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        n = len(self.lift_m)
+        if self.effective_flow_area_m2.shape != (n,) or self.effective_force_area_m2.shape != (n,):
+            raise FlowError("flow table: lift and area columns differ in length")
+        if n < 2 or self.lift_m[0] != 0.0 or np.any(np.diff(self.lift_m) <= 0.0):
+            raise FlowError("flow table: lift_m must start at 0 and increase")
+        if self.section not in KINDS:
+            raise FlowError(f"flow table: section {self.section!r}: expected one of {KINDS}")
+
+    @property
+    def cd(self) -> np.ndarray:
+        """Port discharge coefficient ``A_ef / A_port``."""
+        return self.effective_flow_area_m2 / self.port_area_m2
+
+    @property
+    def cf(self) -> np.ndarray:
+        """Force coefficient ``A_fe / A_port``."""
+        return self.effective_force_area_m2 / self.port_area_m2
+
+    @property
+    def cd_curtain(self) -> np.ndarray:
+        """Curtain coefficient ``A_ef / (pi d h)`` (``nan`` at lift 0)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = self.effective_flow_area_m2 / (math.pi * self.port_diameter_m * self.lift_m)
+        out[0] = np.nan
+        return out
+
+    def to_dict(self) -> dict:
+        """Plain JSON types (NaN becomes ``None``)."""
+        def clean(a):
+            return [None if not math.isfinite(x) else float(x) for x in np.asarray(a)]
+
+        return {
+            "backend": self.backend,
+            "section": self.section,
+            "reynolds_number": self.reynolds_number,
+            "geometry_hash": self.geometry_hash,
+            "port_diameter_m": self.port_diameter_m,
+            "port_area_m2": self.port_area_m2,
+            "lifts_m": clean(self.lift_m),
+            "effective_flow_area_m2": clean(self.effective_flow_area_m2),
+            "effective_force_area_m2": clean(self.effective_force_area_m2),
+            "cd": clean(self.cd),
+            "cf": clean(self.cf),
+            "cd_curtain": clean(self.cd_curtain),
+            "notes": list(self.notes),
+        }
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write the table as JSON (atomically); returns the path."""
+        data = self.to_dict()
+        data["info"] = list(self.info)
+        return _write_atomic(Path(path), json.dumps(data, indent=2, default=_json_default) + "\n")
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the table as CSV with a commented metadata header (atomically)."""
+        lines = [f"# backend = {self.backend}", f"# section = {self.section}",
+                 f"# reynolds_number = {self.reynolds_number}",
+                 f"# geometry_hash = {self.geometry_hash}",
+                 f"# port_diameter_m = {self.port_diameter_m!r}",
+                 f"# port_area_m2 = {self.port_area_m2!r}"]
+        lines += [f"# note: {n}" for n in self.notes]
+        lines.append("lift_m,effective_flow_area_m2,effective_force_area_m2,cd,cf")
+        for row in zip(self.lift_m, self.effective_flow_area_m2, self.effective_force_area_m2,
+                       self.cd, self.cf, strict=True):
+            lines.append(",".join(f"{x:.10g}" for x in row))
+        return _write_atomic(Path(path), "\n".join(lines) + "\n")
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> FlowTable:
+        """Read a table written by :meth:`to_json`."""
+        try:
+            data = json.loads(Path(path).read_text(encoding="utf-8"))
+            return cls(lift_m=data["lifts_m"],
+                       effective_flow_area_m2=data["effective_flow_area_m2"],
+                       effective_force_area_m2=data["effective_force_area_m2"],
+                       backend=data["backend"], section=data["section"],
+                       reynolds_number=data["reynolds_number"],
+                       geometry_hash=data["geometry_hash"], port_area_m2=data["port_area_m2"],
+                       port_diameter_m=data["port_diameter_m"],
+                       notes=tuple(data.get("notes", ())), info=tuple(data.get("info", ())))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise FlowError(f"{path}: not a flow table JSON ({exc})") from None
+
+
+def default_lifts(port_diameter_m: float, *, stop_lift_m: float | None = None,
+                  count: int = 10) -> np.ndarray:
+    """``count`` lifts from 0 to the stop (or ``0.4 d`` without a stop), evenly spaced."""
+    if count < 2:
+        raise FlowError(f"flow table: lifts = {count}: expected at least 2 (0 and the top)")
+    top = LIFT_RANGE_WITHOUT_STOP * port_diameter_m if stop_lift_m is None else stop_lift_m
+    if not top > 0.0:
+        raise FlowError(f"flow table: top of the lift range {top!r} must be > 0")
+    return np.linspace(0.0, top, count)
+
+
+def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
+               seat_land_width_m: float, lifts_m=None, section: str = "axisymmetric",
+               reynolds_number: float | None = None, stop_lift_m: float | None = None,
+               lift_count: int = 10, section_options: dict | None = None,
+               fields_callback=None, **options) -> FlowTable:
+    """Solve the flow section at each lift with ``backend`` and build the 3D table.
+
+    Args:
+        backend: registered backend name (``cfd.registry``).
+        port_diameter_m, reed_width_m, seat_land_width_m: the 3D valve geometry.
+        lifts_m: lifts to tabulate (0 is added if missing; 0 is the defined limit, never
+            solved); default :func:`default_lifts`.
+        section: ``"axisymmetric"`` or ``"planar"``. A backend that cannot solve the requested
+            section falls back to ``"planar"`` with the 2D -> 3D rule; the table's ``section``
+            and ``notes`` say so.
+        reynolds_number: for viscous backends (required by them; ignored by inviscid ones).
+        stop_lift_m: a lift above the stop is an error.
+        section_options: extra keywords of :func:`geometry.sections.flow_section`.
+        fields_callback: ``f(lift_m, SectionFlow)`` called after each solve (e.g. to write the
+            field to disk); the table keeps no fields.
+        **options: passed to the backend solve function.
+    """
+    record = get_backend(backend)
+    if section not in KINDS:
+        raise FlowError(f"flow table: section {section!r}: expected one of {KINDS}")
+    notes = []
+    solved = section
+    if section not in record.sections:
+        solved = record.sections[0]
+        notes.append(f"backend {backend!r} cannot solve the {section} section; the table uses "
+                     f"the {solved} section and the 2D -> 3D rule")
+        logger.warning(notes[-1])
+    if record.viscous:
+        if reynolds_number is None:
+            raise FlowError(f"flow backend {backend!r} needs a reynolds_number")
+        options["reynolds_number"] = float(reynolds_number)
+    else:
+        reynolds_number = None
+    lifts = _check_lifts(port_diameter_m, stop_lift_m, lift_count, lifts_m)
+    section_options = dict(section_options or {})
+    d = float(port_diameter_m)
+    a_ef, a_fe, info = [0.0], [record.zero_lift_force_area(solved, d, seat_land_width_m)], []
+    for lift in lifts[1:]:
+        try:
+            sec = flow_section(solved, lift_m=lift, port_diameter_m=d, reed_width_m=reed_width_m,
+                               seat_land_width_m=seat_land_width_m, **section_options)
+        except GeometryError as exc:
+            raise FlowError(f"flow table, lift {lift:.6g} m: {exc}") from None
+        result = record.solve(sec, **options)
+        ef, fe = _to_3d(result, solved, d)
+        a_ef.append(ef)
+        a_fe.append(fe)
+        info.append({"lift_m": float(lift), **result.info})
+        if fields_callback is not None:
+            fields_callback(float(lift), result)
+    return FlowTable(lift_m=lifts, effective_flow_area_m2=a_ef, effective_force_area_m2=a_fe,
+                     backend=backend, section=solved, reynolds_number=reynolds_number,
+                     geometry_hash=geometry_hash(backend=backend, section=solved,
+                                                 port_diameter_m=d, reed_width_m=reed_width_m,
+                                                 seat_land_width_m=seat_land_width_m,
+                                                 reynolds_number=reynolds_number,
+                                                 section_options=section_options,
+                                                 options=options),
+                     port_area_m2=port_area_3d(d), port_diameter_m=d, notes=tuple(notes),
+                     info=tuple(info))
+
+
+def planar_to_3d(per_depth: float, port_diameter_m: float) -> float:
+    """The 2D -> 3D rule: a per-unit-depth value of the full planar section times ``pi d / 2``."""
+    return float(per_depth) * math.pi * port_diameter_m / 2.0
+
+
+def _to_3d(result: SectionFlow, kind: str, d: float) -> tuple[float, float]:
+    if kind == "planar":
+        return (planar_to_3d(result.effective_flow_area, d),
+                planar_to_3d(result.effective_force_area, d))
+    return float(result.effective_flow_area), float(result.effective_force_area)
+
+
+def _check_lifts(d, stop, count, lifts_m) -> np.ndarray:
+    if not (math.isfinite(d) and d > 0.0):
+        raise FlowError(f"flow table: port_diameter_m = {d!r}: expected > 0")
+    if stop is not None and not (math.isfinite(stop) and stop > 0.0):
+        raise FlowError(f"flow table: stop_lift_m = {stop!r}: expected > 0 or absent")
+    if lifts_m is None:
+        return default_lifts(d, stop_lift_m=stop, count=count)
+    lifts = np.atleast_1d(np.asarray(lifts_m, dtype=float))
+    if lifts.size == 0 or not np.all(np.isfinite(lifts)):
+        raise FlowError("flow table: lifts must be finite numbers")
+    if np.any(lifts < 0.0):
+        raise FlowError(f"flow table: lift {lifts.min():g} m < 0: lifts must be >= 0 "
+                        "(0 is the table's defined limit)")
+    if stop is not None and np.any(lifts > stop * (1.0 + 1e-12)):
+        raise FlowError(f"flow table: lift {lifts.max():g} m is above the stop "
+                        f"(stop_lift_m = {stop:g} m)")
+    if np.any(np.diff(lifts) <= 0.0):
+        raise FlowError("flow table: lifts must be strictly increasing")
+    if lifts[0] > 0.0:
+        lifts = np.concatenate([[0.0], lifts])
+    return lifts
+
+
+def geometry_hash(**parts) -> str:
+    """SHA-256 of the geometry and options behind a table (stable JSON of ``parts``)."""
+    text = json.dumps(parts, sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return repr(obj)
+
+
+def _write_atomic(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

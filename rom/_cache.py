@@ -1,0 +1,59 @@
+"""A small on-disk cache for expensive, deterministic tables (property tables).
+
+Entries are ``.npz`` files named by a SHA-256 of everything they depend on, written
+atomically. An entry that cannot be read is recomputed (with a warning), never trusted.
+The folder is ``$REEDSIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/reedsim`` (``~/.cache/reedsim``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+
+def cache_dir() -> Path:
+    env = os.environ.get("REEDSIM_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "reedsim"
+
+
+def key_of(**parts) -> str:
+    text = json.dumps(parts, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def load_arrays(kind: str, key: str) -> dict[str, np.ndarray] | None:
+    path = cache_dir() / kind / f"{key}.npz"
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in data.files}
+        if "_key" not in arrays or str(arrays["_key"]) != key:
+            raise ValueError("key mismatch")
+        return arrays
+    except Exception as exc:  # noqa: BLE001 - any unreadable entry is recomputed
+        logger.warning("cache entry %s is unreadable (%s); recomputing", path, exc)
+        return None
+
+
+def save_arrays(kind: str, key: str, arrays: dict[str, np.ndarray]) -> None:
+    folder = cache_dir() / kind
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz.tmp")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, _key=np.array(key), **arrays)
+        os.replace(tmp, folder / f"{key}.npz")
+    except OSError as exc:
+        logger.warning("could not write cache entry in %s (%s)", folder, exc)

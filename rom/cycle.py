@@ -1,0 +1,535 @@
+"""The compressor cycle: cylinder, valves and plenums integrated to a periodic steady state.
+
+:func:`simulate` is the stage's entry: it takes a :class:`CycleInputs` and returns a
+:class:`CycleResult` (traces of the converged revolution, performance figures, valve events,
+balances). :func:`entitlement` reruns the cycle with one valve's lift prescribed
+(INTERFACES.md "Entitlement"). The numerics live in :mod:`rom._kernels` (numba).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import numpy as np
+
+from rom import _kernels as K
+from rom.errors import ConvergenceError, ModelError
+from rom.events import ValveEvents, entitlement_lifts, valve_events
+from rom.kinematics import Kinematics
+from rom.properties import GasModel
+from rom.valve import ValveModel
+
+logger = logging.getLogger(__name__)
+
+BTU_PER_WH = 3.412142  # 1 W = 3.412142 Btu/h, so EER [Btu/(W h)] = 3.412142 COP
+PRESCRIBED_POINTS = 2880
+
+
+@dataclass(frozen=True)
+class Plenum:
+    """A suction or discharge plenum joined to the boundary by a line (inertance + loss)."""
+
+    volume_m3: float
+    line_diameter_m: float
+    line_length_m: float
+    loss_coefficient: float
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    periodic_tolerance: float = 1e-4
+    max_cycles: int = 80
+    relative_tolerance: float = 1e-6
+    max_step_deg: float = 0.5
+    output_points: int = 1440
+
+
+@dataclass(frozen=True)
+class CycleInputs:
+    """Everything the cycle depends on (SI)."""
+
+    kinematics: Kinematics
+    speed_hz: float
+    gas: GasModel
+    suction: ValveModel
+    discharge: ValveModel
+    mechanical_efficiency: float = 1.0
+    motor_efficiency: float = 1.0
+    heat_transfer: bool = False
+    wall_temperature_k: float = 340.0
+    piston_gap_m: float = 0.0
+    piston_length_m: float = 0.015
+    suction_plenum: Plenum | None = None
+    discharge_plenum: Plenum | None = None
+    suction_pressure_trace: tuple[np.ndarray, np.ndarray] | None = None   # (deg, Pa)
+    discharge_pressure_trace: tuple[np.ndarray, np.ndarray] | None = None
+    ideal_valves: bool = False
+    suction_prescribed_lift_m: np.ndarray | None = None     # uniform over [0, 360) deg
+    discharge_prescribed_lift_m: np.ndarray | None = None
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+    @property
+    def suction_pressure_pa(self) -> float:
+        return self.gas.rating.suction_pressure_pa
+
+    @property
+    def discharge_pressure_pa(self) -> float:
+        return self.gas.rating.discharge_pressure_pa
+
+
+@dataclass(frozen=True)
+class ValveSummary:
+    """Per-valve figures of a converged cycle (JSON keys of the CLI)."""
+
+    openings_per_cycle: int
+    flutter_oscillations: int
+    open_angle_deg: float | None
+    close_angle_deg: float | None
+    peak_angle_deg: float | None
+    peak_lift_m: float
+    seat_impact_velocity_m_s: float
+    stop_impact_velocity_m_s: float | None
+    time_on_stop_deg: float
+    valve_loss_w: float
+    backflow_kg: float
+    forward_mass_kg: float
+    note: str | None = None
+
+
+@dataclass(frozen=True)
+class CycleResult:
+    """A converged revolution: traces, performance, valve summaries and balances."""
+
+    inputs: CycleInputs = field(repr=False)
+    theta_deg: np.ndarray = field(repr=False)
+    volume_m3: np.ndarray = field(repr=False)
+    pressure_pa: np.ndarray = field(repr=False)
+    temperature_k: np.ndarray = field(repr=False)
+    suction_lift_m: np.ndarray = field(repr=False)
+    discharge_lift_m: np.ndarray = field(repr=False)
+    suction_mass_flow_kg_s: np.ndarray = field(repr=False)
+    discharge_mass_flow_kg_s: np.ndarray = field(repr=False)
+    suction_side_pressure_pa: np.ndarray = field(repr=False)
+    discharge_side_pressure_pa: np.ndarray = field(repr=False)
+    valve_states: np.ndarray = field(repr=False)
+    figures: dict
+    suction: ValveSummary
+    discharge: ValveSummary
+    suction_events: ValveEvents = field(repr=False)
+    discharge_events: ValveEvents = field(repr=False)
+    cycles_to_converge: int
+    final_state: np.ndarray = field(repr=False)
+    final_flags: np.ndarray = field(repr=False)
+    impacts: np.ndarray = field(repr=False)
+    counters: dict = field(repr=False)
+
+    @property
+    def eer_btu_per_wh(self) -> float:
+        return self.figures["eer_btu_per_wh"]
+
+    def summary(self) -> dict:
+        """Flat JSON-able summary (the keys of ``reedsim cycle --json``)."""
+        out = dict(self.figures)
+        out["cycles_to_converge"] = self.cycles_to_converge
+        out["periodic_tolerance"] = self.inputs.solver.periodic_tolerance
+        for name in ("suction", "discharge"):
+            out[name] = dict(getattr(self, name).__dict__)
+        return out
+
+
+# ---------------------------------------------------------------------------------------
+# assembling the kernel arrays
+
+
+@dataclass(frozen=True)
+class _Arrays:
+    geo: np.ndarray
+    gp: np.ndarray
+    tab: np.ndarray
+    cyl: np.ndarray
+    bnd: np.ndarray
+    pl: np.ndarray
+    vp: np.ndarray
+    modes: np.ndarray
+    ft: np.ndarray
+    pres: np.ndarray
+    trace: np.ndarray
+    atol: np.ndarray
+    hmax: float
+    ns: int
+    nd: int
+
+
+def _trace_table(trace, n=720):
+    deg, p = (np.asarray(a, float) for a in trace)
+    grid = np.arange(n) * 360.0 / n
+    return np.interp(grid, np.mod(deg, 360.0), p, period=360.0)
+
+
+def _valve_rows(v: ValveModel, prescribed, trace, n_trace):
+    row = np.zeros(K.N_VP)
+    row[K.VP_N] = len(v.modes)
+    row[K.VP_HASSTOP] = 1.0 if v.stop_lift_m is not None else 0.0
+    row[K.VP_STOP] = v.stop_lift_m or 0.0
+    row[K.VP_ESEAT] = v.seat_restitution
+    row[K.VP_ESTOP] = v.stop_restitution
+    row[K.VP_PRELOAD] = v.preload_n
+    row[K.VP_APORT] = v.port_area_m2
+    row[K.VP_ALEAK] = np.pi * v.port_diameter_m * v.leakage_gap_m
+    row[K.VP_VREST] = v.contact_rest_speed_m_s
+    row[K.VP_NK] = len(v.flow.lift_m)
+    if v.stiction:
+        row[K.VP_STICTION] = 1.0
+        row[K.VP_KSQ] = v.squeeze_film_coefficient()
+        row[K.VP_H0] = v.oil_film_thickness_m
+        # the film cannot pull harder than vacuum over the land (cavitation)
+        ri = v.port_diameter_m / 2
+        row[K.VP_FCAP] = 1e5 * np.pi * ((ri + v.seat_land_width_m) ** 2 - ri**2)
+    row[K.VP_NPRES] = PRESCRIBED_POINTS if prescribed is not None else 0
+    row[K.VP_HASTRACE] = 1.0 if trace is not None else 0.0
+    row[K.VP_NTRACE] = n_trace
+    return row
+
+
+def _arrays(inp: CycleInputs) -> _Arrays:
+    kin, gas = inp.kinematics, inp.gas
+    omega = 2 * np.pi * inp.speed_hz
+    geo = np.array([kin.piston_area_m2, kin.stroke_m / 2, kin.connecting_rod_m,
+                    kin.clearance_volume_m3, omega, kin.bore_m])
+    cyl = np.array([1.0 if inp.heat_transfer else 0.0, inp.wall_temperature_k,
+                    inp.piston_gap_m, inp.piston_length_m])
+    rating = gas.rating
+    ps, pd = rating.suction_pressure_pa, rating.discharge_pressure_pa
+    rho_s, _u_s, h_s = gas.state_pt(ps, rating.inlet_temperature_k)
+    t2 = _discharge_temperature_guess(inp)
+    rho_d, _u_d, h_d = gas.state_pt(pd, t2)
+    bnd = np.array([ps, rho_s, h_s, pd, rho_d, h_d])
+    pl = np.zeros((2, 5))
+    for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
+        if plen is not None:
+            pl[k] = [1.0, plen.volume_m3, np.pi * plen.line_diameter_m**2 / 4,
+                     plen.line_length_m, plen.loss_coefficient]
+    valves = (inp.suction, inp.discharge)
+    nmax = max(len(v.modes) for v in valves)
+    modes = np.zeros((2, nmax, 4))
+    for k, v in enumerate(valves):
+        for i, m in enumerate(v.modes):
+            modes[k, i] = [m.omega_rad_s, m.damping_ratio, m.phi_port, m.gamma_port]
+    nk = max(len(v.flow.lift_m) for v in valves)
+    ft = np.zeros((2, nk, 5))
+    for k, v in enumerate(valves):
+        tbl = v.flow.hermite_table
+        ft[k, :len(tbl)] = tbl
+    pres = np.zeros((2, PRESCRIBED_POINTS))
+    prescribed = (inp.suction_prescribed_lift_m, inp.discharge_prescribed_lift_m)
+    for k, x in enumerate(prescribed):
+        if x is not None:
+            x = np.asarray(x, float)
+            src = np.arange(x.size) * 360.0 / x.size
+            pres[k] = np.interp(np.arange(PRESCRIBED_POINTS) * 360.0 / PRESCRIBED_POINTS,
+                                src, x, period=360.0)
+    traces = (inp.suction_pressure_trace, inp.discharge_pressure_trace)
+    trace = np.zeros((2, 720))
+    for k, tr in enumerate(traces):
+        if tr is not None:
+            trace[k] = _trace_table(tr)
+    vp = np.array([_valve_rows(v, prescribed[k], traces[k], 720) for k, v in enumerate(valves)])
+    ns, nd = len(inp.suction.modes), len(inp.discharge.modes)
+    os_, od, op, oq, ny = (int(a) for a in K.layout(ns, nd))
+    rtol = inp.solver.relative_tolerance
+    m_typ = rho_s * (kin.clearance_volume_m3 + kin.swept_volume_m3)
+    atol = np.zeros(ny)
+    atol[0] = rtol * m_typ
+    atol[1] = rtol * m_typ * abs(h_s)
+    for k, (v, o) in enumerate(zip(valves, (os_, od), strict=True)):
+        x_ref = (v.stop_lift_m or 0.2 * v.port_diameter_m)
+        for i, m in enumerate(v.modes):
+            atol[o + i] = rtol * x_ref / m.phi_port
+            atol[o + len(v.modes) + i] = rtol * x_ref * m.omega_rad_s / m.phi_port
+    for k in range(2):
+        if pl[k, 0] > 0:
+            atol[op + 3 * k] = rtol * rho_s * pl[k, 1]
+            atol[op + 3 * k + 1] = rtol * rho_s * pl[k, 1] * abs(h_s)
+            atol[op + 3 * k + 2] = rtol * m_typ * inp.speed_hz
+    hmax = np.radians(inp.solver.max_step_deg) / omega
+    return _Arrays(geo, gas.params, gas.tables, cyl, bnd, pl, vp, np.ascontiguousarray(modes),
+                   np.ascontiguousarray(ft), pres, trace, atol, hmax, ns, nd)
+
+
+def _discharge_temperature_guess(inp: CycleInputs) -> float:
+    r = inp.gas.rating
+    kappa = inp.gas.params[12]
+    return r.inlet_temperature_k * (r.discharge_pressure_pa / r.suction_pressure_pa) ** (
+        (kappa - 1) / kappa)
+
+
+def _initial_state(inp: CycleInputs, arr: _Arrays):
+    os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
+    y = np.zeros(ny)
+    rating = inp.gas.rating
+    rho, u, _h = inp.gas.state_pt(rating.discharge_pressure_pa, _discharge_temperature_guess(inp))
+    y[0] = rho * inp.kinematics.clearance_volume_m3
+    y[1] = y[0] * u
+    for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
+        if plen is None:
+            continue
+        p = rating.suction_pressure_pa if k == 0 else rating.discharge_pressure_pa
+        t = rating.inlet_temperature_k if k == 0 else _discharge_temperature_guess(inp)
+        rho_p, u_p, _ = inp.gas.state_pt(p, t)
+        y[op + 3 * k] = rho_p * plen.volume_m3
+        y[op + 3 * k + 1] = y[op + 3 * k] * u_p
+        y[op + 3 * k + 2] = rating.inlet_density_kg_m3 * inp.kinematics.swept_volume_m3 * inp.speed_hz
+    flags = np.zeros(2, dtype=np.float64)
+    for k, (x, v) in enumerate(((inp.suction_prescribed_lift_m, inp.suction),
+                                (inp.discharge_prescribed_lift_m, inp.discharge))):
+        if inp.ideal_valves:
+            flags[k] = K.IDEAL_CLOSED
+        elif x is not None:
+            flags[k] = K.PRESCRIBED
+        else:
+            flags[k] = K.SEAT
+    return y, flags
+
+
+# ---------------------------------------------------------------------------------------
+# integration to a periodic steady state
+
+
+def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleResult:
+    """Integrate revolutions until periodic (INTERFACES.md), then post-process.
+
+    ``start``: a converged result of a similar case to start from (warm start).
+    """
+    _check_inputs(inputs)
+    arr = _arrays(inputs)
+    y, flags = _initial_state(inputs, arr)
+    if start is not None and start.final_state.size == y.size:
+        y = start.final_state.copy()
+        flags = _start_flags(inputs, start.final_flags)
+        arr.bnd[K.B_HD] = start.counters["discharge_back_enthalpy_j_kg"]
+    os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
+    period = 1.0 / inputs.speed_hz
+    tol = inputs.solver.periodic_tolerance
+    prev = None
+    change = float("inf")
+    t0 = time.perf_counter()
+    for cycle in range(1, inputs.solver.max_cycles + 1):
+        y_start = y.copy()
+        y_start[oq:] = 0.0
+        if flags[1] == K.IDEAL_OPEN:  # an ideal discharge valve closes at TDC
+            flags[1] = K.IDEAL_CLOSED
+        y_end, flags, samples, impacts, counters = K.integrate_revolution(
+            0.0, y_start, flags, arr.geo, arr.gp, arr.tab, arr.cyl, arr.bnd, arr.pl, arr.vp,
+            arr.modes, arr.ft, arr.pres, arr.trace, arr.atol,
+            inputs.solver.relative_tolerance, arr.hmax, inputs.solver.output_points)
+        if counters[5] < 1:
+            raise ConvergenceError(
+                f"cycle {cycle}: the integrator stalled at crank angle "
+                f"{np.degrees(samples[int(counters[4]) - 1, 0] * 2 * np.pi / period) % 360:.2f} "
+                "deg (step size underflow)")
+        q = y_end[oq:]
+        mflow = q[K.Q_MD_FWD] - q[K.Q_MD_BACK]
+        if q[K.Q_MD_FWD] > 0:
+            arr.bnd[K.B_HD] = q[K.Q_HD] / max(mflow, 1e-30) if mflow > 0 else arr.bnd[K.B_HD]
+        p_tdc, temp_tdc = inputs.gas.pressure_temperature(
+            y_end[0] / inputs.kinematics.clearance_volume_m3, y_end[1] / y_end[0])
+        now = np.array([float(p_tdc), float(temp_tdc), y_end[0], mflow])
+        y = y_end
+        if prev is not None:
+            change = np.max(np.abs(now - prev) / np.maximum(np.abs(prev), 1e-300))
+            logger.debug("cycle %d: relative change %.2e", cycle, change)
+            if change < tol:
+                break
+        prev = now
+    else:
+        raise ConvergenceError(
+            f"no periodic steady state after {inputs.solver.max_cycles} revolutions "
+            f"(last relative change {change:.2e} > periodic_tolerance {tol:.1e}); "
+            "raise solver.max_cycles or check the valves")
+    wall = time.perf_counter() - t0
+    return _post_process(inputs, arr, samples, y_end, flags, impacts, counters, cycle, wall)
+
+
+def _start_flags(inputs: CycleInputs, flags):
+    out = np.array(flags, dtype=np.float64)
+    for k, x in enumerate((inputs.suction_prescribed_lift_m, inputs.discharge_prescribed_lift_m)):
+        if inputs.ideal_valves:
+            out[k] = K.IDEAL_CLOSED
+        elif x is not None:
+            out[k] = K.PRESCRIBED
+        elif out[k] == K.PRESCRIBED or out[k] >= K.IDEAL_OPEN:
+            out[k] = K.SEAT
+    return out
+
+
+def _check_inputs(inp: CycleInputs) -> None:
+    if inp.speed_hz <= 0:
+        raise ModelError("speed_hz: expected a shaft speed > 0")
+    if inp.kinematics.connecting_rod_m <= inp.kinematics.stroke_m / 2:
+        raise ModelError("connecting_rod_m: expected a rod longer than the crank radius")
+    for name in ("mechanical_efficiency", "motor_efficiency"):
+        if not 0 < getattr(inp, name) <= 1:
+            raise ModelError(f"{name}: expected a value in (0, 1]")
+
+
+# ---------------------------------------------------------------------------------------
+# post-processing
+
+
+def _cyclic_loss(p, p_ref, volume, sign):
+    dv = np.diff(np.append(volume, volume[0]))
+    pm = 0.5 * (p + np.roll(p, -1))
+    return float(np.sum(np.maximum(sign * (p_ref - pm), 0.0) * dv * sign))
+
+
+def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wall):
+    os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
+    f = inp.speed_hz
+    s = samples
+    theta = np.degrees(s[:, 0] * 2 * np.pi * f)
+    p = s[:, 1 + K.A_P]
+    volume = inp.kinematics.volume_m3(np.radians(theta))
+    q = y_end[oq:]
+    rating = inp.gas.rating
+    p_up = s[:, 1 + K.A_PUP] if inp.suction_plenum is not None else None
+    p_dn = s[:, 1 + K.A_PDN] if inp.discharge_plenum is not None else None
+    if p_up is None:
+        p_up = np.full_like(p, rating.suction_pressure_pa)
+        if inp.suction_pressure_trace is not None:
+            p_up = np.interp(theta, np.arange(720) * 0.5, arr.trace[0], period=360)
+    if p_dn is None:
+        p_dn = np.full_like(p, rating.discharge_pressure_pa)
+        if inp.discharge_pressure_trace is not None:
+            p_dn = np.interp(theta, np.arange(720) * 0.5, arr.trace[1], period=360)
+
+    if inp.discharge_plenum is not None:
+        m_cycle = q[K.Q_MLINE_D]
+    else:
+        m_cycle = q[K.Q_MD_FWD] - q[K.Q_MD_BACK]
+    mdot = m_cycle * f
+    w_ind = q[K.Q_WORK] * f
+    shaft = w_ind / inp.mechanical_efficiency
+    electric = shaft / inp.motor_efficiency
+    capacity = mdot * (rating.suction_enthalpy_j_kg - rating.liquid_enthalpy_j_kg)
+    cop = capacity / electric if electric > 0 else float("nan")
+    dh_s = rating.isentropic_discharge_enthalpy_j_kg - rating.suction_enthalpy_j_kg
+    m_in = q[K.Q_MS_FWD] - q[K.Q_MS_BACK]
+    m_out = q[K.Q_MD_FWD] - q[K.Q_MD_BACK] + q[K.Q_MLEAK]
+    mass_err = abs(m_in - m_out) / max(abs(m_in), 1e-300)
+    du = y_end[1] - _cycle_start_u(samples, oq)
+    energy_in = q[K.Q_WORK] + q[K.Q_HEAT] + q[K.Q_HS]
+    energy_out = q[K.Q_HD] + q[K.Q_HLEAK] + du
+    energy_err = abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300)
+    work_trapz = -float(np.sum(0.5 * (p + np.roll(p, -1)) * np.diff(np.append(volume, volume[0]))))
+    loss_s = f * _cyclic_loss(p, p_up.mean(), volume, +1)
+    loss_d = f * _cyclic_loss(p, p_dn.mean(), volume, -1)
+    figures = {
+        "eer_btu_per_wh": BTU_PER_WH * cop,
+        "cop": cop,
+        "cooling_capacity_w": capacity,
+        "mass_flow_kg_s": mdot,
+        "indicated_power_w": w_ind,
+        "shaft_power_w": shaft,
+        "electrical_power_w": electric,
+        "volumetric_efficiency": mdot / (rating.suction_density_kg_m3
+                                         * inp.kinematics.swept_volume_m3 * f),
+        "isentropic_efficiency": mdot * dh_s / shaft if shaft > 0 else float("nan"),
+        "indicated_isentropic_efficiency": mdot * dh_s / w_ind if w_ind > 0 else float("nan"),
+        "suction_pressure_pa": rating.suction_pressure_pa,
+        "discharge_pressure_pa": rating.discharge_pressure_pa,
+        "cylinder_inlet_temperature_k": rating.inlet_temperature_k,
+        "max_cylinder_temperature_k": float(s[:, 1 + K.A_T].max()),
+        "wall_heat_w": q[K.Q_HEAT] * f,
+        "piston_leakage_kg_s": q[K.Q_MLEAK] * f,
+        "mass_balance_error": mass_err,
+        "energy_balance_error": energy_err,
+        "indicated_work_quadrature_error": abs(work_trapz - q[K.Q_WORK]) / abs(q[K.Q_WORK]),
+        "suction_valve_loss_w": loss_s,
+        "discharge_valve_loss_w": loss_d,
+        "integration_wall_time_s": wall,
+    }
+    states = s[:, K.N_AUX + 1]
+    flags_s, flags_d = (states // 10).astype(int), (states % 10).astype(int)
+    xs, xd = s[:, 1 + K.A_X_S], s[:, 1 + K.A_X_D]
+    ev_s = valve_events(xs, held=flags_s == K.SEAT)
+    ev_d = valve_events(xd, held=flags_d == K.SEAT)
+    summaries = []
+    for k, (v, ev, fl, loss) in enumerate(((inp.suction, ev_s, flags_s, loss_s),
+                                           (inp.discharge, ev_d, flags_d, loss_d))):
+        mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
+        seat = mine[np.isin(mine[:, 2], (1, 3)), 3] if mine.size else np.zeros(0)
+        stop = mine[np.isin(mine[:, 2], (2, 4)), 3] if mine.size else np.zeros(0)
+        back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
+        fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
+        summaries.append(ValveSummary(
+            openings_per_cycle=ev.openings_per_cycle, flutter_oscillations=ev.flutter_oscillations,
+            open_angle_deg=ev.open_angle_deg, close_angle_deg=ev.close_angle_deg,
+            peak_angle_deg=ev.peak_angle_deg, peak_lift_m=ev.peak_lift_m,
+            seat_impact_velocity_m_s=float(seat.max()) if seat.size else 0.0,
+            stop_impact_velocity_m_s=(float(stop.max()) if stop.size else 0.0)
+            if v.stop_lift_m is not None else None,
+            time_on_stop_deg=float(np.sum(fl == K.STOP) * 360.0 / fl.size),
+            valve_loss_w=loss, backflow_kg=float(back), forward_mass_kg=float(fwd),
+            note=ev.reason))
+    counters_d = {"steps": int(counters[0]), "rhs_evaluations": int(counters[1]),
+                  "rejected_steps": int(counters[2]), "events": int(counters[3]),
+                  "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD])}
+    return CycleResult(
+        inputs=inp, theta_deg=theta, volume_m3=volume, pressure_pa=p,
+        temperature_k=s[:, 1 + K.A_T], suction_lift_m=xs, discharge_lift_m=xd,
+        suction_mass_flow_kg_s=s[:, 1 + K.A_MDOT_S], discharge_mass_flow_kg_s=s[:, 1 + K.A_MDOT_D],
+        suction_side_pressure_pa=p_up, discharge_side_pressure_pa=p_dn,
+        valve_states=np.column_stack([flags_s, flags_d]), figures=figures,
+        suction=summaries[0], discharge=summaries[1], suction_events=ev_s, discharge_events=ev_d,
+        cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
+        impacts=impacts, counters=counters_d)
+
+
+def _cycle_start_u(samples, oq):
+    return samples[0, K.N_SAMPLE + 1]
+
+
+# ---------------------------------------------------------------------------------------
+# entitlement
+
+
+@dataclass(frozen=True)
+class Entitlement:
+    """Delta-EER of prescribed lifts (the reference method's Table 1)."""
+
+    values: dict  # {"suction_no_flutter": {"delta_eer_btu_per_wh":..., "delta_eer_percent":...}}
+
+    def flat(self) -> dict:
+        out = {}
+        for key, val in self.values.items():
+            out[f"{key}_delta_eer_btu_per_wh"] = val["delta_eer_btu_per_wh"]
+            out[f"{key}_delta_eer_percent"] = val["delta_eer_percent"]
+        return out
+
+
+def entitlement(base: CycleResult) -> Entitlement:
+    """Rerun the cycle with each valve's lift prescribed (no flutter, instantaneous opening)."""
+    values = {}
+    for name in ("suction", "discharge"):
+        events = getattr(base, f"{name}_events")
+        lift = getattr(base, f"{name}_lift_m")
+        try:
+            lifts = entitlement_lifts(lift, events)
+        except ValueError as exc:
+            for kind in ("no_flutter", "instantaneous_opening"):
+                values[f"{name}_{kind}"] = {"delta_eer_btu_per_wh": None,
+                                            "delta_eer_percent": None, "reason": str(exc)}
+            continue
+        for kind, x in lifts.items():
+            inputs = replace(base.inputs, **{f"{name}_prescribed_lift_m": x})
+            result = simulate(inputs, start=base)
+            d = result.eer_btu_per_wh - base.eer_btu_per_wh
+            values[f"{name}_{kind}"] = {
+                "delta_eer_btu_per_wh": d, "delta_eer_percent": 100 * d / base.eer_btu_per_wh,
+                "mass_flow_kg_s": result.figures["mass_flow_kg_s"],
+                "eer_btu_per_wh": result.eer_btu_per_wh, "reason": None,
+                "cycles_to_converge": result.cycles_to_converge}
+    return Entitlement(values)

@@ -1,0 +1,152 @@
+"""Valve events on a lift trace and the entitlement lifts (INTERFACES.md "Events", "Entitlement").
+
+All functions take a lift trace sampled uniformly over one revolution (sample ``i`` at
+``360 i / n`` degrees after TDC) and work on the unwrapped window that starts in the middle
+of the valve's longest closed interval.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PROMINENCE_FRACTION = 0.05
+CLOSED_FRACTION = 1e-3   # a sample below 0.1 % of the peak lift counts as seated
+
+
+@dataclass(frozen=True)
+class ValveEvents:
+    """Events of one valve over one revolution; angles in degrees in [0, 360), or None."""
+
+    peak_lift_m: float
+    open_angle_deg: float | None
+    peak_angle_deg: float | None
+    last_peak_angle_deg: float | None
+    close_angle_deg: float | None
+    openings_per_cycle: int
+    flutter_oscillations: int
+    never_seats: bool
+    reason: str | None
+    window_start: int            # sample index where the unwrapped window starts
+    i_open: int | None           # indices in the unwrapped window
+    i_peak: int | None
+    i_last_peak: int | None
+    i_close: int | None
+
+
+def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Local maxima of ``x`` (a plateau counts as its last sample) and their prominences."""
+    n = x.size
+    peaks = []
+    i = 1
+    while i < n - 1:
+        if x[i] > x[i - 1]:
+            j = i
+            while j + 1 < n and x[j + 1] == x[i]:
+                j += 1
+            if j + 1 < n and x[j + 1] < x[i]:
+                peaks.append(j)
+            i = j + 1
+        else:
+            i += 1
+    peaks = np.array(peaks, dtype=int)
+    prom = np.zeros(peaks.size)
+    for k, p in enumerate(peaks):
+        left = p
+        while left > 0 and x[left - 1] <= x[p]:
+            left -= 1
+        right = p
+        while right < n - 1 and x[right + 1] <= x[p]:
+            right += 1
+        prom[k] = x[p] - max(x[left:p + 1].min(), x[p:right + 1].min())
+    return peaks, prom
+
+
+def _closed_runs(closed: np.ndarray) -> list[tuple[int, int]]:
+    """Circular runs (start, length) of True."""
+    n = closed.size
+    if closed.all():
+        return [(0, n)]
+    start = int(np.argmin(closed))  # an open sample: runs do not wrap past it
+    runs, i = [], 0
+    while i < n:
+        j = (start + i) % n
+        if closed[j]:
+            k = i
+            while k < n and closed[(start + k) % n]:
+                k += 1
+            runs.append((j, k - i))
+            i = k
+        else:
+            i += 1
+    return runs
+
+
+def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> ValveEvents:
+    """Events of INTERFACES.md from a uniformly sampled lift trace of one revolution."""
+    x = np.maximum(np.asarray(lift_m, float), 0.0)
+    n = x.size
+    peak = float(x.max())
+    to_deg = 360.0 / n
+    if peak <= 0:
+        return ValveEvents(0.0, None, None, None, None, 0, 0, False, "the valve never opened",
+                           0, None, None, None, None)
+    closed = x <= CLOSED_FRACTION * peak
+    if held is not None:
+        closed |= np.asarray(held, bool)
+    runs = _closed_runs(closed)
+    if not runs:
+        peaks, prom = prominences(x)
+        osc = int(np.sum(prom >= PROMINENCE_FRACTION * peak))
+        return ValveEvents(peak, None, float(np.argmax(x) * to_deg), None, None, 0, osc, True,
+                           "the valve never seats", 0, None, None, None, None)
+    s, length = max(runs, key=lambda r: r[1])
+    w0 = (s + length // 2) % n
+    xw = np.roll(x, -w0)
+    cw = np.roll(closed, -w0)
+    i_o = int(np.argmax(~cw))
+    i_m = int(np.argmax(xw >= peak))
+    peaks, prom = prominences(xw)
+    big = peaks[prom >= PROMINENCE_FRACTION * peak]
+    i_r = int(big[-1]) if big.size else i_m
+    after = np.nonzero(cw[i_r:])[0]
+    i_c = int(i_r + after[0]) if after.size else n - 1
+    osc = int(np.sum((big >= i_o) & (big <= i_c)))
+    # openings: seat departures whose excursion exceeds 5 % of the peak
+    openings = 0
+    i = 0
+    while i < n:
+        if not cw[i] and (i == 0 or cw[i - 1]):
+            j = i
+            while j < n and not cw[j]:
+                j += 1
+            if xw[i:j].max() >= PROMINENCE_FRACTION * peak:
+                openings += 1
+            i = j
+        else:
+            i += 1
+
+    def ang(i):
+        return float(((i + w0) % n) * to_deg)
+
+    return ValveEvents(peak, ang(i_o), ang(i_m), ang(i_r), ang(i_c), openings, osc, False, None,
+                       w0, i_o, i_m, i_r, i_c)
+
+
+def entitlement_lifts(lift_m: np.ndarray, events: ValveEvents) -> dict[str, np.ndarray]:
+    """Prescribed lifts "no_flutter" and "instantaneous_opening" (INTERFACES.md), same grid."""
+    if events.never_seats or events.i_open is None:
+        raise ValueError(events.reason or "no opening to prescribe")
+    x = np.roll(np.maximum(np.asarray(lift_m, float), 0.0), -events.window_start)
+    o, m, r, c = events.i_open, events.i_peak, events.i_last_peak, events.i_close
+    peak = events.peak_lift_m
+    nf = np.zeros_like(x)
+    nf[o:m + 1] = np.maximum.accumulate(x[o:m + 1])
+    nf[m:r + 1] = peak
+    xr = x[r] if x[r] > 0 else peak
+    nf[r:c + 1] = x[r:c + 1] * peak / xr
+    io = nf.copy()
+    io[o:r + 1] = peak
+    back = events.window_start
+    return {"no_flutter": np.roll(nf, back), "instantaneous_opening": np.roll(io, back)}

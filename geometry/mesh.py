@@ -269,8 +269,9 @@ class _Entities:
 
 def _build_occ(gmsh, geometry: ReedGeometry) -> _Entities:
     occ = gmsh.model.occ
-    loops = [_occ_loop(occ, geometry.outer_loop)] + [_occ_loop(occ, h)
-                                                     for h in geometry.inner_loops]
+    # every wire CCW: OpenCASCADE adds (rather than cuts) a clockwise inner wire of arcs
+    loops = [_occ_loop(occ, lp if seg.loop_area(lp) > 0 else seg.reverse_loop(lp))
+             for lp in (geometry.outer_loop, *geometry.inner_loops)]
     planform = occ.addPlaneSurface(loops)
     tools, kinds = [], []
     for k, p in enumerate(geometry.ports):

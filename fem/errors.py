@@ -1,0 +1,9 @@
+"""Errors of the plate FEM stage."""
+
+from __future__ import annotations
+
+from geometry.errors import ReedsimError
+
+
+class FEMError(ReedsimError, ValueError):
+    """Invalid plate-FEM input (names the field or mesh entity and what was expected)."""

@@ -12,6 +12,7 @@ import copy
 import hashlib
 import json
 import math
+import os
 import sys
 from dataclasses import dataclass, field, make_dataclass
 from functools import cache
@@ -349,6 +350,20 @@ def _check_valve(source: str, name: str, valve: dict, base_dir: Path) -> None:
 
 @cache
 def _known_fluids() -> frozenset[str]:
+    """CoolProp's fluid names and aliases (cached on disk: importing CoolProp takes seconds)."""
+    from importlib import metadata
+
+    from rom._cache import cache_dir
+
+    try:
+        version = metadata.version("CoolProp")
+    except metadata.PackageNotFoundError:  # pragma: no cover
+        version = "unknown"
+    path = cache_dir() / "coolprop" / f"fluids-{version}.json"
+    try:
+        return frozenset(json.loads(path.read_text()))
+    except (OSError, ValueError):
+        pass
     from CoolProp import CoolProp as CP
 
     names = set(CP.get_global_param_string("FluidsList").split(","))
@@ -356,7 +371,15 @@ def _known_fluids() -> frozenset[str]:
         for alias in CP.get_fluid_param_string(name, "aliases").split(","):
             if alias:
                 names.add(alias)
-    return frozenset(n.upper() for n in names)
+    names = sorted(n.upper() for n in names)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(names))
+        os.replace(tmp, path)
+    except OSError:
+        pass
+    return frozenset(names)
 
 
 def _check_refrigerant(source: str, name: str) -> None:

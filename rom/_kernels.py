@@ -100,6 +100,31 @@ def gas_eval(rho, u, gp, tab):
 
 
 @njit(cache=True)
+def state_ph(p, h, rho, u, gp, tab):
+    """(rho, u) with pressure p and enthalpy h, by Newton from the guess (rho, u)."""
+    for _it in range(50):
+        pp, _t, _a, _b, _c, p_r, p_u = gas_eval(rho, u, gp, tab)
+        hh = u + pp / rho
+        f1 = pp - p
+        f2 = hh - h
+        if abs(f1) < 1e-10 * p and abs(f2) < 1e-10 * abs(h) + 1e-6:
+            break
+        h_r = p_r / rho - pp / rho**2
+        h_u = 1.0 + p_u / rho
+        det = p_r * h_u - p_u * h_r
+        if det == 0.0:
+            break
+        drho = (f1 * h_u - p_u * f2) / det
+        du = (p_r * f2 - h_r * f1) / det
+        rho_new = rho - drho
+        if rho_new <= 0.1 * rho:
+            rho_new = 0.1 * rho
+        rho = rho_new
+        u = u - du
+    return rho, u
+
+
+@njit(cache=True)
 def nozzle(area, p0, rho0, p1, kappa):
     """Isentropic compressible orifice mass flow from stagnation (p0, rho0) to p1 (>= 0)."""
     if area <= 0.0 or p0 <= p1:
@@ -542,7 +567,7 @@ def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, f
         s_ev = 2.0
         i_ev = -1
         for j in range(4):
-            if g0[j] > 0.0 and g1[j] <= 0.0:
+            if (g0[j] > 0.0 and g1[j] <= 0.0) or (g0[j] == 0.0 and g1[j] < 0.0):
                 lo, hi = 0.0, 1.0
                 glo, ghi = g0[j], g1[j]
                 side = 0

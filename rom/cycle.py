@@ -203,9 +203,9 @@ def _arrays(inp: CycleInputs) -> _Arrays:
                     inp.piston_gap_m, inp.piston_length_m])
     rating = gas.rating
     ps, pd = rating.suction_pressure_pa, rating.discharge_pressure_pa
-    rho_s, _u_s, h_s = gas.state_pt(ps, rating.inlet_temperature_k)
-    t2 = _discharge_temperature_guess(inp)
-    rho_d, _u_d, h_d = gas.state_pt(pd, t2)
+    rho_s, _u_s, h_s = gas.inlet_state()
+    h_d = _discharge_enthalpy_guess(inp)
+    rho_d, _u_d = gas.state_ph(pd, h_d)
     bnd = np.array([ps, rho_s, h_s, pd, rho_d, h_d])
     pl = np.zeros((2, 5))
     for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
@@ -259,26 +259,30 @@ def _arrays(inp: CycleInputs) -> _Arrays:
                    np.ascontiguousarray(ft), pres, trace, atol, hmax, ns, nd)
 
 
-def _discharge_temperature_guess(inp: CycleInputs) -> float:
+def _discharge_enthalpy_guess(inp: CycleInputs) -> float:
+    """Enthalpy after isentropic compression of the inlet gas (ideal-gas estimate)."""
     r = inp.gas.rating
     kappa = inp.gas.params[12]
-    return r.inlet_temperature_k * (r.discharge_pressure_pa / r.suction_pressure_pa) ** (
+    t2 = r.inlet_temperature_k * (r.discharge_pressure_pa / r.suction_pressure_pa) ** (
         (kappa - 1) / kappa)
+    return inp.gas.inlet_state()[2] + r.inlet_cp_j_kg_k * (t2 - r.inlet_temperature_k)
 
 
 def _initial_state(inp: CycleInputs, arr: _Arrays):
     os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
     y = np.zeros(ny)
     rating = inp.gas.rating
-    rho, u, _h = inp.gas.state_pt(rating.discharge_pressure_pa, _discharge_temperature_guess(inp))
+    rho, u = inp.gas.state_ph(rating.discharge_pressure_pa, _discharge_enthalpy_guess(inp))
     y[0] = rho * inp.kinematics.clearance_volume_m3
     y[1] = y[0] * u
     for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
         if plen is None:
             continue
-        p = rating.suction_pressure_pa if k == 0 else rating.discharge_pressure_pa
-        t = rating.inlet_temperature_k if k == 0 else _discharge_temperature_guess(inp)
-        rho_p, u_p, _ = inp.gas.state_pt(p, t)
+        if k == 0:
+            rho_p, u_p, _ = inp.gas.inlet_state()
+        else:
+            rho_p, u_p = inp.gas.state_ph(rating.discharge_pressure_pa,
+                                          _discharge_enthalpy_guess(inp))
         y[op + 3 * k] = rho_p * plen.volume_m3
         y[op + 3 * k + 1] = y[op + 3 * k] * u_p
         y[op + 3 * k + 2] = rating.inlet_density_kg_m3 * inp.kinematics.swept_volume_m3 * inp.speed_hz
@@ -310,6 +314,7 @@ def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleR
         y = start.final_state.copy()
         flags = _start_flags(inputs, start.final_flags)
         arr.bnd[K.B_HD] = start.counters["discharge_back_enthalpy_j_kg"]
+        arr.bnd[K.B_RHOD] = inputs.gas.state_ph(arr.bnd[K.B_PD], arr.bnd[K.B_HD])[0]
     os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
     period = 1.0 / inputs.speed_hz
     tol = inputs.solver.periodic_tolerance
@@ -332,11 +337,11 @@ def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleR
                 "deg (step size underflow)")
         q = y_end[oq:]
         mflow = q[K.Q_MD_FWD] - q[K.Q_MD_BACK]
-        if q[K.Q_MD_FWD] > 0:
-            arr.bnd[K.B_HD] = q[K.Q_HD] / max(mflow, 1e-30) if mflow > 0 else arr.bnd[K.B_HD]
-        p_tdc, temp_tdc = inputs.gas.pressure_temperature(
-            y_end[0] / inputs.kinematics.clearance_volume_m3, y_end[1] / y_end[0])
-        now = np.array([float(p_tdc), float(temp_tdc), y_end[0], mflow])
+        if inputs.discharge_plenum is None and mflow > 0:
+            # gas flowing back through the discharge valve: the mean discharged state
+            arr.bnd[K.B_HD] = q[K.Q_HD] / mflow
+            arr.bnd[K.B_RHOD] = inputs.gas.state_ph(arr.bnd[K.B_PD], arr.bnd[K.B_HD])[0]
+        now = np.array([samples[0, 1 + K.A_P], samples[0, 1 + K.A_T], y_start[0], mflow])
         y = y_end
         if prev is not None:
             change = np.max(np.abs(now - prev) / np.maximum(np.abs(prev), 1e-300))
@@ -533,3 +538,30 @@ def entitlement(base: CycleResult) -> Entitlement:
                 "eer_btu_per_wh": result.eer_btu_per_wh, "reason": None,
                 "cycles_to_converge": result.cycles_to_converge}
     return Entitlement(values)
+
+
+def revolution(inputs: CycleInputs, state: np.ndarray, flags, *, t0: float = 0.0):
+    """Integrate one revolution from a given kernel state (for tests and tools).
+
+    Returns ``(state, flags, samples, impacts)``; ``impacts`` rows are (time, valve 0/1,
+    kind, speed) with kind 1 seat, 2 stop, 3 rest on seat, 4 rest on stop, 5/6 release.
+    """
+    arr = _arrays(inputs)
+    flags = np.array(flags, dtype=np.float64)
+    y, flags, samples, impacts, counters = K.integrate_revolution(
+        t0, np.array(state, float), flags, arr.geo, arr.gp, arr.tab, arr.cyl, arr.bnd, arr.pl,
+        arr.vp, arr.modes, arr.ft, arr.pres, arr.trace, arr.atol,
+        inputs.solver.relative_tolerance, arr.hmax, inputs.solver.output_points)
+    return y, flags, samples, impacts
+
+
+def initial_state(inputs: CycleInputs):
+    """The kernel state and valve flags the cycle starts from (TDC, valves on their seats)."""
+    return _initial_state(inputs, _arrays(inputs))
+
+
+def state_layout(inputs: CycleInputs) -> dict[str, int]:
+    """Offsets in the kernel state: suction and discharge modal coordinates, plenums, sums."""
+    os_, od, op, oq, ny = (int(a) for a in K.layout(len(inputs.suction.modes),
+                                                      len(inputs.discharge.modes)))
+    return {"suction": os_, "discharge": od, "plenums": op, "quadratures": oq, "size": ny}

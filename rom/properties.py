@@ -90,6 +90,31 @@ class GasModel:
         u = cv * t
         return float(rho), float(u), float(u + p / rho)
 
+    def state_ph(self, pressure_pa: float, enthalpy_j_kg: float) -> tuple[float, float]:
+        """(rho, u) at (p, h) through the kernel's own property model (no CoolProp call)."""
+        from rom._kernels import state_ph
+
+        r = self.rating
+        if self.kind == "polytropic":
+            rho = self.params[G_RHOREF] * (pressure_pa / self.params[G_PREF]) ** (
+                1 / self.params[G_N])
+            return float(rho), float(enthalpy_j_kg - pressure_pa / rho)
+        if self.kind == "ideal":
+            cp = self.params[G_CV] + self.params[G_R]
+            t = enthalpy_j_kg / cp
+            return float(pressure_pa / (self.params[G_R] * t)), float(self.params[G_CV] * t)
+        rho0 = r.inlet_density_kg_m3 * pressure_pa / r.suction_pressure_pa
+        rho, u = state_ph(pressure_pa, enthalpy_j_kg, rho0, r.inlet_internal_energy_j_kg,
+                          self.params, self.tables)
+        return float(rho), float(u)
+
+    def inlet_state(self) -> tuple[float, float, float]:
+        """(rho, u, h) of the cylinder-inlet gas in this model's energy reference."""
+        r = self.rating
+        if self.kind == "real":
+            return (r.inlet_density_kg_m3, r.inlet_internal_energy_j_kg, r.inlet_enthalpy_j_kg)
+        return self.state_pt(r.suction_pressure_pa, r.inlet_temperature_k)
+
     def pressure_temperature(self, rho, u):
         """Vectorised (p, T) from (rho, u), through the same kernel as the cycle."""
         from rom._kernels import gas_eval

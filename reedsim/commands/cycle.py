@@ -1,0 +1,41 @@
+"""``reedsim cycle [CASE] [--json] [--out DIR]``: the periodic steady cycle, EER and entitlement."""
+
+from __future__ import annotations
+
+import sys
+
+from reedsim.commands._common import (add_case_argument, load_case, output_dir, print_json,
+                                      write_atomic)
+from reedsim.report_text import cycle_summary_text, cycle_traces_csv
+
+NAME = "cycle"
+HELP = "compute the periodic steady compressor cycle, EER and valve entitlement"
+
+
+def add_arguments(parser) -> None:
+    add_case_argument(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--out", metavar="DIR", help="also write crank-angle traces (CSV)")
+    parser.add_argument("--no-entitlement", action="store_true",
+                        help="skip the four prescribed-lift reruns")
+
+
+def run(args) -> int:
+    from reedsim import build
+    from rom.cycle import entitlement, simulate
+
+    case = load_case(args)
+    out = output_dir(args.out)
+    result = simulate(build.cycle_inputs(case))
+    ent = None if args.no_entitlement else entitlement(result)
+    summary = result.summary()
+    summary["entitlement"] = ent.flat() if ent else None
+    summary["case"] = case.source
+    summary["case_hash"] = case.hash()
+    if out is not None:
+        write_atomic(out / "cycle_traces.csv", cycle_traces_csv(result))
+    if args.json:
+        print_json(summary)
+    else:
+        sys.stdout.write(cycle_summary_text(summary))
+    return 0

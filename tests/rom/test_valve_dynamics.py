@@ -1,0 +1,119 @@
+"""A valve alone: free vibration, seat impact, restitution, rest (closed-form oscillator).
+
+The gas force is switched off (flow and force areas zero), so the suction reed is the
+single-degree-of-freedom oscillator m x'' + c x' + k x = -F_preload with a unilateral seat:
+released from x0 with zero speed it reaches the seat at the first zero of
+x(t) = x0 e^{-zeta w t} (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t) (e.g. Rao,
+*Mechanical Vibrations*, sec. 2.6), and an impact of restitution e reverses e times the speed.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from rom import _kernels as K
+from rom.cycle import SolverOptions, initial_state, revolution, state_layout
+from rom.flow import ValveFlow
+
+
+def _inputs(default_inputs, *, zeta=0.0, preload=0.0, e=0.3, stop=None):
+    v = default_inputs.suction
+    x = np.linspace(0, 3e-3, 5)
+    dead = ValveFlow(x, np.zeros(5), np.zeros(5), v.port_area_m2)
+    modes = (replace(v.modes[0], damping_ratio=zeta),)
+    valve = replace(v, flow=dead, modes=modes, preload_n=preload, seat_restitution=e,
+                    stop_lift_m=stop)
+    return replace(default_inputs, suction=valve, heat_transfer=False, piston_gap_m=0.0,
+                   solver=SolverOptions(relative_tolerance=1e-9, max_step_deg=0.2))
+
+
+def _release(inputs, x0):
+    y, flags = initial_state(inputs)
+    o = state_layout(inputs)["suction"]
+    y[o] = x0 / inputs.suction.modes[0].phi_port
+    flags[0] = K.FREE
+    return revolution(inputs, y, flags)
+
+
+def test_free_vibration_frequency_and_first_impact(default_inputs):
+    inputs = _inputs(default_inputs, zeta=0.0)
+    mode = inputs.suction.modes[0]
+    w = mode.omega_rad_s
+    # sqrt(k/m) of the port-referred record equals the mode's frequency by construction
+    k, m = inputs.suction.modal_stiffness_n_per_m, inputs.suction.modal_mass_kg
+    assert np.sqrt(k / m) / (2 * np.pi) == pytest.approx(mode.frequency_hz, rel=1e-12)
+    x0 = 1e-3
+    _y, _f, _s, impacts = _release(inputs, x0)
+    seat = impacts[(impacts[:, 1] == 0) & np.isin(impacts[:, 2], (1, 3))]
+    t1, v1 = seat[0, 0], seat[0, 3]
+    # quarter period and x0 w, within 0.1 % (issue 2); the integrator is run at rtol 1e-9
+    assert t1 == pytest.approx(np.pi / (2 * w), rel=1e-3)
+    assert v1 == pytest.approx(x0 * w, rel=1e-3)
+    # rebounds: speed e^k v1, every half period (undamped)
+    e = inputs.suction.seat_restitution
+    n = min(4, len(seat))
+    assert np.allclose(seat[1:n, 3], v1 * e ** np.arange(1, n), rtol=1e-3)
+    assert np.allclose(np.diff(seat[:n, 0]), np.pi / w, rtol=1e-3)
+
+
+@pytest.mark.parametrize("zeta", [0.02, 0.1])
+def test_damped_release_against_closed_form(default_inputs, zeta):
+    inputs = _inputs(default_inputs, zeta=zeta)
+    w = inputs.suction.modes[0].omega_rad_s
+    wd = w * np.sqrt(1 - zeta**2)
+    x0 = 1e-3
+
+    def x(t):
+        return x0 * np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                             * np.sin(wd * t))
+
+    def v(t):
+        return -x0 * w / np.sqrt(1 - zeta**2) * np.exp(-zeta * w * t) * np.sin(wd * t)
+
+    t_ref = brentq(x, 0.1 / w, np.pi / wd)
+    _y, _f, _s, impacts = _release(inputs, x0)
+    seat = impacts[(impacts[:, 1] == 0) & np.isin(impacts[:, 2], (1, 3))]
+    assert seat[0, 0] == pytest.approx(t_ref, rel=1e-3)
+    assert seat[0, 3] == pytest.approx(abs(v(t_ref)), rel=1e-3)
+
+
+def test_preloaded_reed_comes_to_rest_without_chatter(default_inputs):
+    inputs = _inputs(default_inputs, zeta=0.02, preload=0.05, e=0.5)
+    y, flags, samples, impacts = _release(inputs, 2e-4)
+    mine = impacts[impacts[:, 1] == 0]
+    assert flags[0] == K.SEAT                      # held on the seat at the end
+    assert 3 in mine[:, 2]                         # it came to rest (impact below rest speed)
+    assert 5 not in mine[:, 2]                     # and never left again: no chatter
+    speeds = mine[mine[:, 2] == 1, 3]
+    assert np.all(np.diff(speeds) < 0)             # every rebound slower than the last
+    lift = samples[:, 1 + K.A_X_S]
+    assert np.all(np.abs(lift[len(lift) // 2:]) < 1e-12)  # held: round-off only
+
+
+def test_reed_resting_on_seat_with_preload_stays(default_inputs):
+    inputs = _inputs(default_inputs, preload=0.05)
+    y, flags = initial_state(inputs)
+    _y, flags, samples, impacts = revolution(inputs, y, flags)
+    assert flags[0] == K.SEAT and not np.any(impacts[:, 1] == 0)
+    assert np.all(np.abs(samples[:, 1 + K.A_X_S]) < 1e-12)
+
+
+def test_stop_impact_and_restitution(default_inputs):
+    """Released below a stop with an opening preload-free push: the reed swings to the stop."""
+    inputs = _inputs(default_inputs, zeta=0.0, stop=0.5e-3)
+    y, flags = initial_state(inputs)
+    o = state_layout(inputs)["suction"]
+    w = inputs.suction.modes[0].omega_rad_s
+    phi = inputs.suction.modes[0].phi_port
+    v0 = 3.0  # m/s upward from the seat: free amplitude v0/w > stop
+    y[o + 1] = v0 / phi
+    flags[0] = K.FREE
+    _y, _f, _s, impacts = revolution(inputs, y, flags)
+    stop = impacts[(impacts[:, 1] == 0) & np.isin(impacts[:, 2], (2, 4))]
+    x_s = 0.5e-3
+    t_ref = np.arcsin(x_s * w / v0) / w          # x = (v0/w) sin(w t)
+    v_ref = v0 * np.cos(w * t_ref)
+    assert stop[0, 0] == pytest.approx(t_ref, rel=1e-3)
+    assert stop[0, 3] == pytest.approx(v_ref, rel=1e-3)

@@ -26,7 +26,7 @@ logger = logging.getLogger(__name__)
 
 #: |phi_port| below this fraction of the mode's largest vertex value counts as 0 (a nodal line
 #: through the port centre): such a mode has no port mass, stiffness or eta
-PHI_PORT_ZERO_RTOL = 1e-6
+PHI_PORT_ZERO_RTOL = 1e-3
 
 #: fill-reducing column ordering of the sparse LU of the stiffness matrix
 LU_ORDERING = "COLAMD"

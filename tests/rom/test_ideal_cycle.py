@@ -113,3 +113,14 @@ def test_mass_and_energy_balance_of_default_cycle(default_result):
     assert f["energy_balance_error"] < 5e-3
     # independent check of the indicated work: trapezoid of the p-V samples (0.25 deg grid)
     assert f["indicated_work_quadrature_error"] < 1e-3
+
+
+def test_eer_converges_with_integrator_tolerance(default_inputs):
+    """Self-convergence: EER at relative_tolerance 1e-6 and 1e-8 agree within 1e-4 relative
+    (the periodic tolerance), so the default tolerance does not bias the design figures."""
+    results = []
+    for rtol in (1e-6, 1e-8):
+        solver = replace(default_inputs.solver, relative_tolerance=rtol, periodic_tolerance=1e-6,
+                         max_cycles=200)
+        results.append(simulate(replace(default_inputs, solver=solver)).eer_btu_per_wh)
+    assert results[0] == pytest.approx(results[1], rel=1e-4)

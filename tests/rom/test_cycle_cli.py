@@ -1,0 +1,45 @@
+"""`reedsim cycle` in-process: JSON keys, traces, and bad input (exit 2, one line)."""
+
+import json
+
+from reedsim.cli import main
+
+KEYS = ["eer_btu_per_wh", "cop", "cooling_capacity_w", "mass_flow_kg_s", "indicated_power_w",
+        "shaft_power_w", "volumetric_efficiency", "isentropic_efficiency", "cycles_to_converge",
+        "periodic_tolerance", "mass_balance_error"]
+VALVE_KEYS = ["openings_per_cycle", "flutter_oscillations", "open_angle_deg", "close_angle_deg",
+              "peak_lift_m", "seat_impact_velocity_m_s", "stop_impact_velocity_m_s",
+              "valve_loss_w", "backflow_kg"]
+
+
+def test_cycle_json_and_traces(tmp_path, capsys):
+    assert main(["cycle", "--json", "--out", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in KEYS:
+        assert key in out
+    for valve in ("suction", "discharge"):
+        for key in VALVE_KEYS:
+            assert key in out[valve]
+    assert len(out["entitlement"]) == 8
+    assert out["suction"]["stop_impact_velocity_m_s"] is None   # no stop on the suction reed
+    lines = (tmp_path / "cycle_traces.csv").read_text().splitlines()
+    assert lines[0].startswith("crank_angle_deg,volume_m3,pressure_pa")
+    assert len(lines) == 1 + 1440
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_cycle_bad_case_exits_2(tmp_path, capsys):
+    from reedsim.case import default_case_text
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(default_case_text().replace("stop_lift_m = 0.0010", "stop_lift_m = -0.001"))
+    assert main(["cycle", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "discharge_valve.stop_lift_m" in err and "Traceback" not in err
+
+
+def test_cycle_unwritable_out_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["cycle", "--out", str(blocker / "sub"), "--no-entitlement"]) == 2
+    assert "not writable" in capsys.readouterr().err

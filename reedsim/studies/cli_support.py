@@ -1,0 +1,57 @@
+"""Pieces shared by ``reedsim sweep`` and ``reedsim optimize``: execution flags, progress."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from reedsim.studies.execute import make_executor
+
+
+def add_execution_arguments(parser) -> None:
+    g = parser.add_argument_group("execution")
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local dask cluster (default: one per core); "
+                        "1 runs everything in this process")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on an existing dask cluster, e.g. tcp://host:8786")
+    g.add_argument("--retry-failed", action="store_true",
+                   help="recompute points stored as failed (default: keep their error)")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    g.add_argument("--no-plots", action="store_true", help="skip the figures")
+
+
+def check_execution_arguments(args) -> None:
+    from reedsim.studies.parameters import StudyError
+
+    if args.workers is not None and args.workers < 1:
+        raise StudyError(f"--workers {args.workers}: expected an integer >= 1")
+    if args.workers is not None and args.scheduler is not None:
+        raise StudyError("--workers and --scheduler exclude each other")
+
+
+def executor_from_args(args):
+    check_execution_arguments(args)
+    return make_executor(workers=args.workers, scheduler=args.scheduler)
+
+
+class ProgressBar:
+    """A one-line text bar on stderr: ``[#####.....] 12/40 points, 3.1 points/s``."""
+
+    def __init__(self, label: str = "points", *, stream=None, width: int = 30):
+        self.label, self.stream, self.width = label, stream or sys.stderr, width
+        self.t0 = time.perf_counter()
+        self.start_count = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.start_count is None:
+            self.start_count = done
+        frac = done / total if total else 1.0
+        fill = int(round(frac * self.width))
+        dt = time.perf_counter() - self.t0
+        rate = (done - self.start_count) / dt if dt > 0 else 0.0
+        self.stream.write(f"\r[{'#' * fill}{'.' * (self.width - fill)}] {done}/{total} "
+                          f"{self.label}, {rate:.2f}/s")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()

@@ -1,0 +1,142 @@
+"""Executors: run chains of point tasks in-process or on a dask.distributed cluster.
+
+A *chain* is a list of neighbouring points evaluated in order, each warm-started from the
+previous successful result of its chain (a warm start cuts the revolutions a point needs).
+Chains are independent, so a cluster runs as many at once as it has workers. On dask, a
+chain is a sequence of futures each taking the previous one as its ``start`` argument, so
+the scheduler keeps a chain on one worker and runs different chains side by side.
+
+Both executors call ``on_done(outcome)`` in the client process as each point finishes; the
+study writes the result there, so a remote cluster needs no shared file system.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Sequence
+
+from reedsim.studies import evaluate as ev
+
+logger = logging.getLogger(__name__)
+
+Chains = Sequence[Sequence[ev.PointTask]]
+
+
+class SerialExecutor:
+    """Everything in this process, one point after another (tests, ``--workers 1``)."""
+
+    workers = 1
+
+    def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None):
+        for chain in chains:
+            prev = start
+            for task in chain:
+                out = ev.evaluate_task(task, prev)
+                if out.status == "ok":
+                    prev = out
+                on_done(out)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _chain_start(prev, start):
+    """On a worker: warm start from the previous outcome if it succeeded."""
+    if isinstance(prev, ev.Outcome):
+        return prev if prev.status == "ok" else start
+    return start
+
+
+def _evaluate_after(task: ev.PointTask, prev, start):
+    return ev.evaluate_task(task, _chain_start(prev, start))
+
+
+class DaskExecutor:
+    """A dask.distributed client: a LocalCluster (one single-threaded worker process per
+    core by default) or an existing scheduler at ``address``."""
+
+    def __init__(self, *, address: str | None = None, workers: int | None = None):
+        self.address = address
+        self.n_workers = workers or os.cpu_count() or 1
+        self._cluster = None
+        self._client = None
+
+    @property
+    def client(self):
+        if self._client is None:
+            self._client = self._connect()
+        return self._client
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info().get("workers", {})) or self.n_workers
+
+    def _connect(self):
+        from distributed import Client, LocalCluster
+
+        if self.address is not None:
+            logger.info("connecting to the dask scheduler at %s", self.address)
+            return Client(self.address)
+        logger.info("starting a dask LocalCluster with %d workers", self.n_workers)
+        self._cluster = LocalCluster(
+            n_workers=self.n_workers, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(self._cluster)
+
+    def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None):
+        from distributed import as_completed
+
+        client = self.client
+        tasks, futures = {}, []
+        for chain in chains:
+            prev = None
+            for task in chain:
+                fut = client.submit(_evaluate_after, task, prev, start, pure=False)
+                tasks[fut.key] = task
+                futures.append(fut)
+                prev = fut
+        try:
+            for fut in as_completed(futures):
+                on_done(_result(fut, tasks[fut.key]))
+        except BaseException:
+            client.cancel(futures)
+            raise
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _result(fut, task: ev.PointTask) -> ev.Outcome:
+    try:
+        return fut.result()
+    except Exception as exc:  # a lost worker or an unpicklable result: record, go on
+        return ev.Outcome(task.key, task.index, task.point, "error",
+                          error=f"{type(exc).__name__}: {exc}")
+
+
+def make_executor(*, workers: int | None = None, scheduler: str | None = None):
+    """``--workers 1`` -> in-process; ``--scheduler ADDRESS`` -> that cluster; else a
+    LocalCluster with ``workers`` (default: one per core) worker processes."""
+    if scheduler is not None:
+        return DaskExecutor(address=scheduler)
+    if workers == 1:
+        return SerialExecutor()
+    return DaskExecutor(workers=workers)

@@ -372,6 +372,9 @@ def _corner_data(side_a, side_b, corners_a, corners_b):
 
 
 def _unpack(x, m, n):
+    # a wild trial step must neither overflow nor ask for an absurd parameter range
+    x = np.concatenate([[np.clip(x[0], -200.0, 400.0)], np.clip(x[1:-1], -60.0, 6.0),
+                        [np.clip(x[-1], -600.0, 600.0)]])
     s0 = x[0]
     corners_a = s0 + np.cumsum(np.exp(x[1:1 + m]))
     corners_b = s0 - np.cumsum(np.exp(x[1 + m:1 + m + n]))
@@ -399,6 +402,12 @@ class _Problem:
 
     def residual(self, x):
         self.evaluations += 1
+        with np.errstate(all="ignore"):
+            res = self._residual(x)
+        # a trial point outside the solvable range: a large, finite residual steers back
+        return np.where(np.isfinite(res), res, 1e6)
+
+    def _residual(self, x):
         s0, ca, cb, delta = _unpack(x, self.m, self.n)
         s_j, d_j = _corner_data(self.a, self.b, ca, cb)
         span = _span(s_j, s0)

@@ -137,8 +137,86 @@ def opening_force(sol: Solution, tag: str = "reed", direction: complex = 1j) -> 
     return float((force * np.conj(direction)).real)
 
 
+def field_mesh(section: FlowSection, sol: Solution, *, columns: int = 160, levels: int = 28):
+    """The flow field as a ``meshio.Mesh`` of quads: the parameter strip mapped to the section.
+
+    Point data: ``speed_ratio`` ``q/U``, ``velocity_ratio`` (vector ``u/U``),
+    ``pressure_coefficient`` ``(p - p_d)/dp0 = 1 - (q/U)^2`` and ``stream_function``
+    ``psi/Q`` (0 on side A, 1 on side B of the solved domain). Cells beyond the section's
+    bounding box (the truncated inlet channel and jet) are left out. ``None`` when the
+    parameter range is too wide to map without overflow (extreme lift ratios).
+    """
+    import meshio
+
+    s_j, _ = sol.jumps
+    pts = np.concatenate([s_j, [sol.s0, 0.0]])
+    if np.max(np.abs(pts)) > 300.0:
+        return None
+    grid = [np.linspace(pts.min() - 4.0, pts.max() + 4.0, columns)]
+    for p in np.append(s_j, 0.0):  # cluster at the corners and toward the jet (s = 0)
+        grid.append(p + np.concatenate([-np.geomspace(1e-4, 1.0, 10),
+                                        np.geomspace(1e-4, 1.0, 10)]))
+    s = np.unique(np.concatenate(grid))
+    s = s[(np.abs(s) > 1e-3) & (np.abs(s - sol.s0) > 0.05)]
+    t = 0.25 * math.pi * (1.0 - np.cos(np.linspace(0.0, math.pi, levels)))  # 0 .. pi/2
+    x, w = np.polynomial.legendre.leggauss(6)
+    with np.errstate(all="ignore"):
+        top = _free_line_positions(sol, s, x, w)
+        z = np.empty((len(s), len(t)), dtype=complex)
+        z[:, -1] = top
+        for k in range(len(t) - 1, 0, -1):
+            a, b = t[k - 1], t[k]
+            tau = 0.5 * (a + b) + 0.5 * (b - a) * x
+            sig = s[:, None] + 1j * tau[None, :]
+            step = (sol.dz_dsigma(sig) * 1j) @ (0.5 * (b - a) * w)
+            z[:, k - 1] = z[:, k] - step
+        sig = s[:, None] + 1j * t[None, :]
+        omega = sol.omega(sig)
+        speed = np.exp(omega.real)
+        theta = -omega.imag
+        kappa_term = np.angle(np.expm1(2.0 * (sig - sol.s0)))
+        psi = (kappa_term - np.angle(1.0 + np.exp(2.0 * sig))) / math.pi
+    lo = section.vertices_m.min(axis=0) - 1e-9 * section.size_m
+    hi = section.vertices_m.max(axis=0) + 1e-9 * section.size_m
+    ok = (np.isfinite(z) & (z.real >= lo[0]) & (z.real <= hi[0]) & (z.imag >= lo[1])
+          & (z.imag <= hi[1]))
+    index = np.arange(z.size).reshape(z.shape)
+    quads = np.stack([index[:-1, :-1], index[1:, :-1], index[1:, 1:], index[:-1, 1:]], axis=-1)
+    keep = ok[:-1, :-1] & ok[1:, :-1] & ok[1:, 1:] & ok[:-1, 1:]
+    quads = quads[keep]
+    used, inverse = np.unique(quads, return_inverse=True)
+    flat = z.ravel()[used]
+    points = np.column_stack([flat.real, flat.imag, np.zeros(len(flat))])
+    velocity = (speed * np.exp(1j * theta)).ravel()[used]
+    data = {"speed_ratio": speed.ravel()[used],
+            "pressure_coefficient": 1.0 - speed.ravel()[used] ** 2,
+            "stream_function": psi.ravel()[used],
+            "velocity_ratio": np.column_stack([velocity.real, velocity.imag,
+                                               np.zeros(len(flat))])}
+    return meshio.Mesh(points, [("quad", inverse.reshape(-1, 4))], point_data=data)
+
+
+def _free_line_positions(sol: Solution, s, x, w):
+    """``z`` on the free streamlines ``Im(sigma) = pi/2`` at parameters ``s`` (|s| > 0)."""
+    out = np.empty(len(s), dtype=complex)
+    s_j, _ = sol.jumps
+    far = float(np.max(np.abs(np.concatenate([s_j, [sol.s0, 0.0]])))) + 25.0
+    for sign, start in ((1.0, sol.side_a.end), (-1.0, sol.side_b.end)):
+        mask = np.sign(s) == sign
+        order = np.argsort(-sign * s[mask])  # from the separation corner toward s = 0
+        knots = np.concatenate([[sign * far], s[mask][order]])
+        a, b = knots[:-1], knots[1:]
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        sig = mid[:, None] + half[:, None] * x[None, :] + 0.5j * math.pi
+        steps = (sol.dz_dsigma(sig) @ w) * half
+        values = start + np.cumsum(steps)
+        idx = np.flatnonzero(mask)[order]
+        out[idx] = values
+    return out
+
+
 def solve(section: FlowSection, *, reynolds_number: float | None = None,
-          tolerance: float = 1e-11) -> SectionFlow:
+          tolerance: float = 1e-11, fields: bool = True) -> SectionFlow:
     """Backend entry (``cfd.registry``): full-section per-unit-depth areas of a planar section."""
     sol = solve_section(section, tolerance=tolerance)
     half_width = sol.jet_width * sol.half_factor
@@ -159,9 +237,10 @@ def solve(section: FlowSection, *, reynolds_number: float | None = None,
         "cd_curtain_2d": half_width / section.lift_m,
         "cf_2d": 2.0 * force_half / section.port_width_m if section.port_width_m > 0 else None,
     }
+    mesh = field_mesh(section, sol) if fields else None
     return SectionFlow(effective_flow_area=2.0 * half_width,
                        effective_force_area=2.0 * force_half, reynolds_number=None,
-                       fields=None, info=info)
+                       fields=mesh, info=info)
 
 
 register_backend(NAME, solve, sections=("planar",), viscous=False,

@@ -192,7 +192,7 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
         solved = record.sections[0]
         notes.append(f"backend {backend!r} cannot solve the {section} section; the table uses "
                      f"the {solved} section and the 2D -> 3D rule")
-        logger.warning(notes[-1])
+        logger.info(notes[-1])
     if record.viscous:
         if reynolds_number is None:
             raise FlowError(f"flow backend {backend!r} needs a reynolds_number")

@@ -1,0 +1,122 @@
+"""``reedsim flow [CASE] [--valve V] [--backend B] [--section S] [--lifts L1,L2,...]``.
+
+Effective flow and force areas against lift of one valve (``docs/cfd.md``): prints the table,
+``--json`` prints one JSON object, ``--out DIR`` writes the table (CSV, JSON) and the flow
+fields (.vtu) where the backend returns them.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from reedsim.case import CaseError
+from reedsim.commands._common import (
+    VALVE_CHOICES,
+    add_case_argument,
+    load_case,
+    output_dir,
+    print_json,
+)
+
+NAME = "flow"
+HELP = "effective flow and force areas against lift (potential or Navier-Stokes flow)"
+
+#: backend used when the case names the textbook ("analytic") table, which is not a flow solve
+DEFAULT_BACKEND = "potential"
+
+
+def add_arguments(parser) -> None:
+    add_case_argument(parser)
+    parser.add_argument("--valve", choices=sorted(VALVE_CHOICES), default="suction",
+                        help="which valve (default: suction)")
+    parser.add_argument("--backend", choices=("potential", "navier_stokes"), default=None,
+                        help="flow backend (default: the case's [<valve>.flow] backend, or "
+                             "'potential' if that is 'analytic')")
+    parser.add_argument("--section", choices=("planar", "axisymmetric"), default=None,
+                        help="flow section (default: the case's [<valve>.flow] section)")
+    parser.add_argument("--lifts", metavar="L1,L2,...", default=None,
+                        help="lifts in metres, comma separated (default: [<valve>.flow] lifts "
+                             "evenly from 0 to the stop, or to 0.4 x port diameter)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--out", metavar="DIR", help="write the table (CSV, JSON) and fields")
+
+
+def _parse_lifts(text: str | None):
+    if text is None:
+        return None
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise CaseError(f"--lifts {text!r}: expected comma-separated numbers in metres") \
+            from None
+
+
+def run(args) -> int:
+    from cfd import flow_table
+
+    case = load_case(args)
+    valve_name = VALVE_CHOICES[args.valve]
+    valve = getattr(case, valve_name)
+    backend = args.backend or valve.flow.backend
+    if backend == "analytic":
+        backend = DEFAULT_BACKEND
+    section = args.section or valve.flow.section
+    out = output_dir(args.out)
+    stem = f"flow_{args.valve}_{backend}"
+    written = []
+
+    def on_lift(lift_m, result):
+        if out is not None and getattr(result, "fields", None) is not None:
+            path = out / f"{stem}_field_{lift_m * 1e3:.4f}mm.vtu"
+            _write_mesh(path, result.fields)
+            written.append(str(path))
+
+    table = flow_table(backend, port_diameter_m=valve.port.diameter_m,
+                       reed_width_m=valve.reed.width_m,
+                       seat_land_width_m=valve.port.seat_land_width_m,
+                       lifts_m=_parse_lifts(args.lifts), section=section,
+                       reynolds_number=valve.flow.reynolds_number,
+                       stop_lift_m=valve.stop_lift_m, lift_count=valve.flow.lifts,
+                       fields_callback=on_lift)
+    if out is not None:
+        written.insert(0, str(table.to_json(out / f"{stem}_{table.section}.json")))
+        written.insert(0, str(table.to_csv(out / f"{stem}_{table.section}.csv")))
+    data = table.to_dict()
+    data.update(valve=args.valve, case=case.source, files=written)
+    if args.json:
+        print_json(data)
+    else:
+        sys.stdout.write(_text(data))
+    return 0
+
+
+def _write_mesh(path, mesh) -> None:
+    import os
+    import tempfile
+
+    import meshio
+
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".vtu")
+    os.close(fd)
+    try:
+        meshio.write(tmp, mesh, file_format="vtu")
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def _text(d: dict) -> str:
+    re = d["reynolds_number"]
+    lines = [f"{d['valve']} valve, backend {d['backend']}, section {d['section']}"
+             + (f", Re = {re:g} (laminar)" if re is not None else ", inviscid")
+             + f", A_port = {d['port_area_m2'] * 1e6:.4f} mm^2",
+             f"{'lift [mm]':>10} {'A_ef [mm^2]':>12} {'A_fe [mm^2]':>12} {'Cd':>8} {'Cf':>8}"]
+    for row in zip(d["lifts_m"], d["effective_flow_area_m2"], d["effective_force_area_m2"],
+                   d["cd"], d["cf"], strict=True):
+        lift, aef, afe, cd, cf = row
+        lines.append(f"{lift * 1e3:10.4f} {aef * 1e6:12.5f} {afe * 1e6:12.5f} {cd:8.4f} "
+                     f"{cf:8.4f}")
+    lines += [f"note: {n}" for n in d["notes"]]
+    lines += [f"wrote {f}" for f in d["files"]]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,71 @@
+"""Benchmark of the potential (free-streamline) flow backend: time per lift and accuracy.
+
+Run: ``python benchmarks/bench_cfd.py``; prints one JSON object (figures and targets).
+Timings are the minimum over repeats (the machine is shared). The Navier-Stokes figures are
+in ``benchmarks/bench_cfd_ns.py``.
+"""
+
+import json
+import math
+import time
+
+import cfd.potential as pot
+from cfd import flow_table
+from cfd.canonical import borda_mouthpiece, slot_in_channel, von_mises_slot_cc
+from geometry.sections import flow_section
+
+D, W, S = 6.5e-3, 9e-3, 5e-4  # default suction valve
+
+
+def _cc(section):
+    sol = pot.solve_section(section)
+    return sol.jet_width * sol.half_factor / section.lift_m
+
+
+def _best(fn, repeats=3):
+    times = []
+    for _ in range(repeats):
+        pot._warm_start.clear()
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    kirchhoff = math.pi / (math.pi + 2.0)
+    lifts = [0.005 * D, 0.05 * D, 0.4 * D]
+    cold = {f"{h / D:.3f} d": _best(lambda h=h: pot.solve(flow_section(
+        "planar", lift_m=h, port_diameter_m=D, reed_width_m=W, seat_land_width_m=S)))
+        for h in lifts}
+    table_time = _best(lambda: flow_table("potential", port_diameter_m=D, reed_width_m=W,
+                                          seat_land_width_m=S, section="planar",
+                                          lift_count=10), repeats=2)
+    small = pot.solve(flow_section("planar", lift_m=0.005 * D, port_diameter_m=D,
+                                   reed_width_m=W, seat_land_width_m=S)).info
+    wide = flow_section("planar", lift_m=2 * D, port_diameter_m=D, reed_width_m=10 * D,
+                        seat_land_width_m=S)
+    large = pot.solve(wide)
+    result = {
+        "backend": "potential",
+        "seconds_per_lift_cold": cold,
+        "seconds_per_lift_table_10": table_time / 9.0,
+        "target_seconds_per_lift": 1.0,
+        "slot_infinite_wall_cc_rel_error": _cc(slot_in_channel(0.005)) / kirchhoff - 1.0,
+        "borda_cc_rel_error": _cc(borda_mouthpiece()) / 0.5 - 1.0,
+        "von_mises_n0.5_cc_rel_error": _cc(slot_in_channel(0.5)) / von_mises_slot_cc(0.5) - 1.0,
+        "target_rel_error": 5e-3,
+        "reed_small_lift_cd_curtain_rel_error_h_d_0.005": small["cd_curtain_2d"] / kirchhoff
+        - 1.0,
+        "reed_large_lift_cd_port_h_2d_w_10d": large.effective_flow_area / wide.port_width_m,
+        "reed_large_lift_force_over_flow_area": large.effective_force_area
+        / large.effective_flow_area,
+        "reed_force_pressure_vs_momentum_rel": small["force_pressure_along_inlet"]
+        / small["force_momentum_along_inlet"] - 1.0,
+        "unknowns_reed": small["unknowns"],
+    }
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -190,6 +190,44 @@ SOLVER = [
     _i("output_points", "samples per revolution in the reported traces", 1440),
 ]
 
+RIG = [
+    _s("valve", "which valve of the case is mounted on the pressure-pulse rig", "suction",
+       ("suction", "discharge")),
+    _s("gas", "rig gas, an ideal gas with kappa = 1.4: 'air' (R = 287.05 J/(kg K)) or "
+       "'nitrogen' (R = 296.8 J/(kg K))", "air", ("air", "nitrogen")),
+    _f("supply_pressure_pa", "supply reservoir pressure above the atmosphere (gauge)", 10000.0,
+       check="nonnegative"),
+    _f("atmospheric_pressure_pa", "pressure downstream of the valve", 101325.0),
+    _f("temperature_k", "supply and room temperature", 293.15),
+    _s("disc", "'slotted' (rotating slotted disc: pressure pulses) or 'open' (a constant "
+       "opening: constant supply)", "slotted", ("slotted", "open")),
+    _f("pulse_frequency_hz", "pulses per second (slots times disc revolutions per second)",
+       8.0),
+    _i("slots", "number of slots on the disc", 4),
+    _s("slot_shape", "'rectangular' (slot wider than the nozzle across the travel) or "
+       "'round' (round holes)", "rectangular", ("rectangular", "round")),
+    _f("slot_width_m", "slot width along the pitch circle (the hole diameter if round)", 0.010),
+    _f("pitch_radius_m", "radius of the slots' pitch circle on the disc", 0.05),
+    _f("nozzle_diameter_m", "diameter of the supply nozzle the slots pass over", 0.006),
+    _f("disc_discharge_coefficient", "effective / geometric open area of the disc",
+       0.8, check="open_fraction"),
+    _f("open_area_m2", "effective open area of the 'open' disc; absent: nozzle area times "
+       "the discharge coefficient", optional=True),
+    _f("manifold_volume_m3", "gas volume between the disc and the valve plate (0: "
+       "quasi-static manifold)", 2.0e-5, check="nonnegative"),
+    _s("manifold_model", "manifold gas: 'adiabatic' (mass and energy balance) or "
+       "'isothermal'", "adiabatic", ("adiabatic", "isothermal")),
+    _f("oil_added_mass_kg", "oil carried by the reed, as a point mass at the port", 0.0,
+       check="nonnegative"),
+    _f("duration_s", "simulated time from rest", 1.0),
+    _f("sample_rate_hz", "samples per second in the reported traces", 20000.0),
+    _f("identified_natural_frequency_hz", "rig-identified first natural frequency of the "
+       "valve on the rig (reedsim rig identify); replaces mode 1's in rig simulations",
+       optional=True),
+    _f("identified_modal_mass_kg", "rig-identified port-referred modal mass (with "
+       "identified_natural_frequency_hz)", optional=True),
+]
+
 SECTIONS: dict[str, list[Key]] = {
     "operating_point": OPERATING_POINT,
     "compressor": COMPRESSOR,
@@ -207,6 +245,7 @@ for _valve in VALVES:
     SECTIONS[f"{_valve}.fem"] = FEM
     SECTIONS[f"{_valve}.flow"] = FLOW
 SECTIONS["solver"] = SOLVER
+SECTIONS["rig"] = RIG
 
 #: sections that may be left out entirely (all their keys have defaults)
 OPTIONAL_SECTIONS = frozenset(

@@ -194,8 +194,10 @@ class Solution:
         start = self.side_a.end if side == "a" else self.side_b.end
         sign = 1.0 if side == "a" else -1.0
         far = sign * span
-        # arc length on the free line: |dz/dsigma| ds; stop near the jet singularity at s = 0
-        s = sign * np.geomspace(abs(far), 1e-3, 4000)
+        # arc length on the free line: |dz/dsigma| ds. Far down the jet z ~ (delta/pi) log s,
+        # so reaching an arc length L needs s down to about exp(-pi L / delta)
+        tiny = math.exp(-min(700.0, math.pi * reach * self.inlet_width / self.jet_width + 5.0))
+        s = sign * np.geomspace(abs(far), tiny, 6000)
         sig = s + 0.5j * math.pi
         dz = self.dz_dsigma(sig)
         ds = np.diff(s)
@@ -259,8 +261,15 @@ def _dw_factor(sigma, s0):
     # written as coth(sigma - s0) - tanh(sigma) would cancel; use exponentials scaled by s0
     a = np.exp(-2.0 * np.abs(s0))
     num = 0.5 * (1.0 + a)  # cosh(s0) e^{-|s0|}
-    den = 0.5 * (np.exp(sigma - s0 - abs(s0)) - np.exp(s0 - sigma - abs(s0))) * np.cosh(sigma)
+    den = 0.5 * (np.exp(sigma - s0 - abs(s0)) - np.exp(s0 - sigma - abs(s0))) * _cosh(sigma)
     return num / den
+
+
+def _cosh(sigma):
+    """``cosh`` that is exactly ``i sinh(s)`` on the free-streamline line ``Im = pi/2``."""
+    s, t = sigma.real, sigma.imag
+    cos_t = np.where(t == 0.5 * math.pi, 0.0, np.cos(t))
+    return np.cosh(s) * cos_t + 1j * np.sinh(s) * np.sin(t)
 
 
 # ---------------------------------------------------------------------------------------

@@ -128,7 +128,34 @@ def solve_section(section: FlowSection, *, tolerance: float = 1e-11) -> Solution
     sol = solve_sides(side_a, side_b, mirrored=mirrored, tolerance=tolerance,
                       initial=_warm_start.get(key), label=label)
     _warm_start[key] = np.array(sol.info["x"])
+    _check_free_streamlines(section, sol)
     return sol
+
+
+def _check_free_streamlines(section: FlowSection, sol: Solution) -> None:
+    """Raise if a free streamline runs into a wall (jet reattachment is not modelled)."""
+    from shapely.geometry import LineString
+
+    v = section.vertices_m
+    n = len(v)
+    reach = 2.0 * section.size_m / max(sol.inlet_width * sol.half_factor, 1e-300)
+    for name, start in (("a", sol.side_a.end), ("b", sol.side_b.end)):
+        if name == ("a" if sol.side_a.walls[-1].edge < 0 else "b") and sol.mirrored:
+            continue  # the mirrored copy lies outside the section
+        z = sol.free_streamline(name, points=400, reach=reach / sol.half_factor)
+        line = LineString(np.column_stack([z.real, z.imag]))
+        corner = int(np.argmin(np.abs(v[:, 0] + 1j * v[:, 1] - start)))
+        for i in range(n):
+            if section.edge_tags[i] not in ("wall", "seat", "reed"):
+                continue
+            if corner in (i, (i + 1) % n):
+                continue
+            edge = LineString([v[i], v[(i + 1) % n]])
+            if line.intersects(edge):
+                raise FlowError(
+                    f"flow section {section.name!r} at lift {section.lift_m:.6g} m: the free "
+                    f"streamline from vertex {corner} meets edge {i} ({section.edge_tags[i]}); "
+                    "jet reattachment is not modelled by the potential backend")
 
 
 def opening_force(sol: Solution, tag: str = "reed", direction: complex = 1j) -> float:

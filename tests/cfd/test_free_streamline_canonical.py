@@ -97,3 +97,20 @@ def test_free_streamline_starts_at_corner_and_leaves_with_the_jet_width():
     assert abs(z[0] - sol.side_a.end) == pytest.approx(0.0, abs=1e-12)
     # far downstream the free line is parallel to the axis at the jet half-width
     assert abs(z[-1].real) == pytest.approx(cc * section.lift_m, rel=1e-3)
+
+
+def test_jet_running_into_a_wall_is_refused():
+    # a lid over the slot that the jet (half-width 0.61 a) would hit: reattachment is not
+    # modelled, so the solve must refuse rather than return a table
+    from cfd.errors import FlowError
+    from geometry.sections import FlowSection
+
+    a, b, t, lid = 1.0, 5.0, 0.05, 3.0
+    verts = [(0, -10), (b, -10), (b, 0), (a, 0), (a, t), (b, t), (b, lid), (0.4 * a, lid),
+             (0.4 * a, 2 * lid), (0, 2 * lid)]
+    tags = ("inlet", "wall", "wall", "wall", "wall", "wall", "wall", "wall", "outlet",
+            "symmetry")
+    section = FlowSection("planar", a, 2 * b, 0.0, 0.0, np.array(verts, dtype=float), tags,
+                          (3,), name="slot_under_lid")
+    with pytest.raises(FlowError, match="meets edge 6"):
+        solve_section(section)

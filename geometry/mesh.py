@@ -4,7 +4,10 @@ gmsh (OpenCASCADE kernel) meshes the planform fragmented with the port disk and 
 disk, so that every triangle lies wholly in one region (plate, port disk, seat-land ring) and
 the port centre is a mesh node. The clamp edge is tagged. A Threshold size field on the
 distance to the clamp edge and to the port and land circles makes the mesh ``refined_size_m``
-there, growing linearly to ``element_size_m`` over ``4 (element_size_m - refined_size_m)``.
+there (at the circles no coarser than the seat-land width, down to ``refined_size_m / 4``, so
+a thin ring keeps good triangles), growing linearly to ``element_size_m`` over
+``4 (element_size_m - size)``; arcs of the outline or holes (fillets) get at most half their
+radius, down to ``refined_size_m / 8``.
 """
 
 from __future__ import annotations
@@ -210,7 +213,7 @@ def mesh_reed(geometry: ReedGeometry, *, element_size_m: float, refined_size_m: 
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add("reed")
         ents = _build_occ(gmsh, geometry)
-        _size_field(gmsh, ents, element_size_m, refined_size_m)
+        _size_field(gmsh, geometry, ents, element_size_m, refined_size_m)
         gmsh.model.mesh.generate(2)
         if order == 2:
             gmsh.model.mesh.setOrder(2)
@@ -265,6 +268,7 @@ class _Entities:
     center_points: list
     clamp_curves: list
     circle_curves: list
+    small_arcs: list = field(default_factory=list)  # (curve, radius) of outline/hole arcs
 
 
 def _build_occ(gmsh, geometry: ReedGeometry) -> _Entities:
@@ -305,34 +309,57 @@ def _build_occ(gmsh, geometry: ReedGeometry) -> _Entities:
 
 
 def _classify_curves(gmsh, geometry, ents):
-    tol = GEOMETRY_RTOL * geometry.scale_m * 10
+    tol = GEOMETRY_RTOL * geometry.scale_m
     boundary = {abs(t) for _, t in gmsh.model.getBoundary(
         [(2, s) for s in ents.plate + sum(ents.port, []) + sum(ents.land, [])],
         combined=True, oriented=False)}
     port_surfs = set(sum(ents.port, []) + sum(ents.land, []))
     for _, c in gmsh.model.getEntities(1):
-        x0, _, _, x1, _, _ = gmsh.model.getBoundingBox(1, c)
-        if c in boundary and abs(x0) <= tol and abs(x1) <= tol:
+        ends = [gmsh.model.getValue(0, p, [])[0] for _, p in gmsh.model.getBoundary([(1, c)])]
+        if c in boundary and gmsh.model.getType(1, c) == "Line" and len(ends) == 2 \
+                and max(abs(x) for x in ends) <= tol:
             ents.clamp_curves.append(c)
         up, _ = gmsh.model.getAdjacencies(1, c)
         if port_surfs.intersection(up):
             ents.circle_curves.append(c)
+        elif gmsh.model.getType(1, c) == "Circle":
+            (t0,), (t1,) = gmsh.model.getParametrizationBounds(1, c)
+            kappa = gmsh.model.getCurvature(1, c, [(t0 + t1) / 2])[0]
+            if kappa > 0:
+                ents.small_arcs.append((c, 1 / kappa))
     if not ents.clamp_curves:
         raise GeometryError("mesh: no outline curve on the clamp line x = 0")
 
 
-def _size_field(gmsh, ents, element, refined):
-    f = gmsh.model.mesh.field
+def _threshold(f, curves, small, large):
     dist = f.add("Distance")
-    f.setNumbers(dist, "CurvesList", sorted(set(ents.clamp_curves + ents.circle_curves)))
+    f.setNumbers(dist, "CurvesList", sorted(set(curves)))
     f.setNumber(dist, "Sampling", 200)
     thr = f.add("Threshold")
     f.setNumber(thr, "InField", dist)
-    f.setNumber(thr, "SizeMin", refined)
-    f.setNumber(thr, "SizeMax", element)
-    f.setNumber(thr, "DistMin", 0.5 * refined)
-    f.setNumber(thr, "DistMax", 0.5 * refined + 4 * (element - refined))
-    f.setAsBackgroundMesh(thr)
+    f.setNumber(thr, "SizeMin", small)
+    f.setNumber(thr, "SizeMax", large)
+    f.setNumber(thr, "DistMin", 0.5 * small)
+    f.setNumber(thr, "DistMax", 0.5 * small + 4 * (large - small))
+    return thr
+
+
+def _size_field(gmsh, geometry, ents, element, refined):
+    """Refined at the clamp and the port; no coarser than a seat land's width at the port."""
+    f = gmsh.model.mesh.field
+    lands = [p.seat_land_width_m for p in geometry.ports if p.seat_land_width_m > 0]
+    fields = [_threshold(f, ents.clamp_curves, refined, element)]
+    if ents.circle_curves:
+        # a land narrower than refined / 4 is not resolved (thin triangles), to bound the count
+        fine = min([refined, *(max(w, refined / 4) for w in lands)])
+        fields.append(_threshold(f, ents.circle_curves, fine, element))
+    for c, radius in ents.small_arcs:  # fillets and holes smaller than the refined size
+        small = max(radius / 2, refined / 8)
+        if small < refined * (1 - 1e-6):  # (1 - 1e-6): CAD radii carry round-off
+            fields.append(_threshold(f, [c], small, element))
+    both = f.add("Min")
+    f.setNumbers(both, "FieldsList", fields)
+    f.setAsBackgroundMesh(both)
     for name, value in (("Mesh.MeshSizeFromPoints", 0), ("Mesh.MeshSizeFromCurvature", 0),
                         ("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.Algorithm", 6),
                         ("Mesh.MeshSizeMax", element)):

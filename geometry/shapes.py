@@ -7,7 +7,8 @@ Every shape is drawn in the reed frame: clamp line ``x = 0``, reed axis ``y = 0`
 - ``tongue``: straight sides and a semicircular tip of radius ``width_m / 2``.
 - ``necked_tongue``: a tongue whose first ``neck_length_m`` is ``neck_width_m`` wide; the
   shoulders are square steps whose concave (inner) corners are rounded with
-  ``fillet_radius_m`` (the stress-raising corners); the convex corners stay sharp.
+  ``fillet_radius_m`` (the stress-raising corners); the convex corners stay sharp. A fillet
+  below 1e-6 of the width is a sharp corner.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 from geometry import segments as seg
 from geometry.errors import GeometryError
-from geometry.reed import Port, ReedGeometry
+from geometry.reed import GEOMETRY_RTOL, Port, ReedGeometry
 
 SHAPES: dict[str, Callable] = {}
 
@@ -81,6 +82,8 @@ def _necked_tongue(*, free_length_m, width_m, neck_width_m=None, neck_length_m=N
     if not (math.isfinite(rf) and 0 <= rf < min(ln, h - hn)):
         raise GeometryError(f"reed fillet_radius_m: expected 0 <= r < min(neck_length_m, "
                             f"(width_m - neck_width_m) / 2) = {min(ln, h - hn)!r}, got {rf!r}")
+    if rf < GEOMETRY_RTOL * width_m:  # a fillet below the geometric tolerance is a sharp corner
+        rf = 0.0
     lower = _shoulder(hn, h, ln, rf)  # from the clamp to the full width, lower side (y < 0)
     upper = _shoulder_upper(hn, h, ln, rf)
     return (*lower, seg.Line((ln, -h), (xt, -h)), seg.Arc((xt, 0.0), h, -math.pi / 2, math.pi),

@@ -93,9 +93,12 @@ def read_cad(path, *, unit: str | None = None, clamp_line=None, port: Port,
     rotation, shift, clamp_m = _reed_frame(cad.outer, clamp, path)
     outer = seg.transform_loop(cad.outer, rotation, shift)
     holes = tuple(seg.transform_loop(h, rotation, shift) for h in cad.holes)
-    return ReedGeometry.from_loops(
-        outer, holes, thickness_m=thickness, clamp_line_m=clamp_m, ports=(port,),
-        stop_lift_m=stop_lift_m, source_file=str(path), source_unit=cad.unit)
+    try:
+        return ReedGeometry.from_loops(
+            outer, holes, thickness_m=thickness, clamp_line_m=clamp_m, ports=(port,),
+            stop_lift_m=stop_lift_m, source_file=str(path), source_unit=cad.unit)
+    except GeometryError as exc:
+        raise GeometryError(f"{path}: {exc} (reed frame)") from None
 
 
 def _thickness(cad: CadPlanform, thickness_m, path) -> float:

@@ -56,7 +56,7 @@ def test_meshed_area_within_one_per_mille_at_default_size(shape):
 
 def test_meshed_areas_converge_at_second_order(tongue):
     """Polygonal boundaries of curved arcs lose O(h^2) area (chord sagitta h^2 / 8r)."""
-    sizes = np.array([1e-3, 5e-4, 2.5e-4])
+    sizes = np.array([5e-4, 2.5e-4, 1.25e-4])  # all at most the land width (0.5 mm)
     plate, port = [], []
     for h in sizes:
         m = mesh_reed(tongue, element_size_m=h, refined_size_m=h)  # uniform size: pure scaling

@@ -12,7 +12,7 @@ assembled into a solid by trimesh; the tip is a polygon of ``STL_TIP_SEGMENTS`` 
 hole one of ``STL_HOLE_SEGMENTS`` chords, both inscribed).
 
 Bad samples (each must raise a clear GeometryError): ``two_bodies.step``, ``wedge.step``
-(faces not parallel), ``dome.step`` (curved faces), ``open_outline.dxf``,
+(tapered: faces not parallel), ``dome.step`` (curved faces), ``open_outline.dxf``,
 ``self_intersecting.dxf``, ``no_units.dxf``, ``two_bodies.stl``, ``wedge.stl``.
 """
 
@@ -76,7 +76,10 @@ def make_step() -> None:
         gmsh.write(str(HERE / "two_bodies.step"))
         gmsh.model.remove()
         gmsh.model.add("wedge")
-        occ.addWedge(0, 0, 0, 20, 9, 1.0, ltx=0)  # thickness tapering along y
+        plate = occ.addBox(0, 0, 0, 20, 9, 1.0)
+        cutter = occ.addBox(-5, -5, 1.0, 40, 20, 5)
+        occ.rotate([(3, cutter)], 0, 0, 1.0, 0, 1, 0, math.radians(1.5))  # top tapers along x
+        occ.cut([(3, plate)], [(3, cutter)])
         occ.synchronize()
         gmsh.write(str(HERE / "wedge.step"))
         gmsh.model.remove()

@@ -61,16 +61,18 @@ def valve_from_case(case: Case, valve: str, *, structural=None, flow=None) -> Va
         modes = modes_from_structural_model(structural, n_modes=sec.modes,
                                             damping_ratio=sec.damping_ratio)
         static = float(structural.static_stiffness_point_n_per_m)
+        stress = _plate_modal_stress(structural, sec.modes)
     else:
         if reed.shape == "file":
             raise CaseError(f"{valve}_valve.structure = 'beam' needs a parametric reed shape; "
                             "a CAD reed needs structure = 'plate'")
-        modes, static, _info = beam_modes(
+        modes, static, info = beam_modes(
             free_length_m=reed.free_length_m, width_m=reed.width_m,
             thickness_m=reed.thickness_m, youngs_modulus_pa=mat.youngs_modulus_pa,
             density_kg_m3=mat.density_kg_m3, port_center_m=port.center_from_clamp_m,
             port_diameter_m=port.diameter_m, damping_ratio=sec.damping_ratio,
             shape=reed.shape)
+        stress = (info["stress_per_modal_coordinate_pa"],)
     table = analytic_flow_from_case(case, valve) if flow is None else as_valve_flow(flow)
     return ValveModel(
         name=valve, modes=tuple(modes), flow=table, port_diameter_m=port.diameter_m,
@@ -79,7 +81,19 @@ def valve_from_case(case: Case, valve: str, *, structural=None, flow=None) -> Va
         contact_rest_speed_m_s=sec.contact_rest_speed_m_s, leakage_gap_m=sec.leakage_gap_m,
         stiction=sec.stiction == "squeeze_film", oil_viscosity_pa_s=sec.oil_viscosity_pa_s,
         oil_film_thickness_m=sec.oil_film_thickness_m, seat_land_width_m=port.seat_land_width_m,
-        structure=sec.structure, static_stiffness_n_per_m=static)
+        structure=sec.structure, static_stiffness_n_per_m=static,
+        stress_per_modal_coordinate_pa=stress, endurance_limit_pa=mat.endurance_limit_pa)
+
+
+def _plate_modal_stress(structural, n_modes: int) -> tuple[float, ...] | None:
+    """Peak surface von Mises stress per unit modal coordinate of each port mode (FEM)."""
+    indices = structural.port_mode_indices(n_modes)
+    try:
+        return tuple(float(structural.modal_stress(np.eye(len(indices))[i],
+                                                   mode_indices=indices).von_mises_pa)
+                     for i in range(len(indices)))
+    except (AttributeError, TypeError, ValueError):
+        return None
 
 
 def read_pressure_trace(case: Case, line: str):

@@ -60,6 +60,8 @@ def cycle_summary_text(s: dict) -> str:
         ("stop impact [m/s]", "stop_impact_velocity_m_s", 1, 2, ""),
         ("valve loss [W]", "valve_loss_w", 1, 3, ""),
         ("backflow [mg/cycle]", "backflow_kg", 1e6, 3, ""),
+        ("peak stress [MPa]", "peak_bending_stress_pa", 1e-6, 0, ""),
+        ("fatigue margin", "fatigue_margin", 1, 2, ""),
     ]
     for label, key, scale, digits, _ in rows:
         a, b = s["suction"][key], s["discharge"][key]

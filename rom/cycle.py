@@ -96,6 +96,8 @@ class ValveSummary:
     valve_loss_w: float
     backflow_kg: float
     forward_mass_kg: float
+    peak_bending_stress_pa: float | None = None
+    fatigue_margin: float | None = None
     note: str | None = None
 
 
@@ -115,6 +117,8 @@ class CycleResult:
     suction_side_pressure_pa: np.ndarray = field(repr=False)
     discharge_side_pressure_pa: np.ndarray = field(repr=False)
     valve_states: np.ndarray = field(repr=False)
+    suction_modal_coordinates: np.ndarray = field(repr=False)     # (n, N) [m kg^1/2]
+    discharge_modal_coordinates: np.ndarray = field(repr=False)
     figures: dict
     suction: ValveSummary
     discharge: ValveSummary
@@ -467,6 +471,8 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
         seat = mine[np.isin(mine[:, 2], (1, 3)), 3] if mine.size else np.zeros(0)
         stop = mine[np.isin(mine[:, 2], (2, 4)), 3] if mine.size else np.zeros(0)
+        qhist = _modal_history(s, os_ if k == 0 else od, len(v.modes))
+        peak_stress, margin = _peak_stress(v, qhist)
         back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
         fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
         summaries.append(ValveSummary(
@@ -478,7 +484,7 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
             if v.stop_lift_m is not None else None,
             time_on_stop_deg=float(np.sum(fl == K.STOP) * 360.0 / fl.size),
             valve_loss_w=loss, backflow_kg=float(back), forward_mass_kg=float(fwd),
-            note=ev.reason))
+            peak_bending_stress_pa=peak_stress, fatigue_margin=margin, note=ev.reason))
     counters_d = {"steps": int(counters[0]), "rhs_evaluations": int(counters[1]),
                   "rejected_steps": int(counters[2]), "events": int(counters[3]),
                   "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD])}
@@ -487,10 +493,28 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         temperature_k=s[:, 1 + K.A_T], suction_lift_m=xs, discharge_lift_m=xd,
         suction_mass_flow_kg_s=s[:, 1 + K.A_MDOT_S], discharge_mass_flow_kg_s=s[:, 1 + K.A_MDOT_D],
         suction_side_pressure_pa=p_up, discharge_side_pressure_pa=p_dn,
-        valve_states=np.column_stack([flags_s, flags_d]), figures=figures,
+        valve_states=np.column_stack([flags_s, flags_d]),
+        suction_modal_coordinates=_modal_history(s, os_, arr.ns),
+        discharge_modal_coordinates=_modal_history(s, od, arr.nd), figures=figures,
         suction=summaries[0], discharge=summaries[1], suction_events=ev_s, discharge_events=ev_d,
         cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
         impacts=impacts, counters=counters_d)
+
+
+def _modal_history(samples, offset, n):
+    """Modal coordinates of a valve at the samples; prescribed valves give lift / phi."""
+    return samples[:, K.N_SAMPLE + offset:K.N_SAMPLE + offset + n].copy()
+
+
+def _peak_stress(valve: ValveModel, qhist):
+    """Peak bending stress over the revolution, superposing the per-mode stresses at the
+    critical point (exact for one mode), and the fatigue margin endurance / peak."""
+    if valve.stress_per_modal_coordinate_pa is None or qhist.size == 0:
+        return None, None
+    coef = np.asarray(valve.stress_per_modal_coordinate_pa, float)[:qhist.shape[1]]
+    peak = float(np.max(np.abs(qhist[:, :coef.size] @ coef)))
+    margin = valve.endurance_limit_pa / peak if valve.endurance_limit_pa and peak > 0 else None
+    return peak, margin
 
 
 def _cycle_start_u(samples, oq):

@@ -58,6 +58,8 @@ class ValveModel:
     seat_land_width_m: float = 0.0
     structure: str = "beam"
     static_stiffness_n_per_m: float | None = None   # 3EI/a^3 (beam) or FEM point stiffness
+    stress_per_modal_coordinate_pa: tuple[float, ...] | None = None  # at the critical point
+    endurance_limit_pa: float | None = None
     info: dict = field(default_factory=dict, compare=False, hash=False)
 
     def __post_init__(self):
@@ -129,7 +131,11 @@ def beam_modes(*, free_length_m, width_m, thickness_m, youngs_modulus_pa, densit
     gamma = float(np.sum(w * r * norm * cantilever_shape(xs / length) * 2 * r * np.sqrt(1 - s**2)))
     mode = ValveMode(float(omega / (2 * np.pi)), damping_ratio, phi_port, gamma, "bending")
     static = 3 * youngs_modulus_pa * inertia / a**3
-    info = {"equivalent_length_m": length, "beam_mass_kg": density_kg_m3 * area * length}
+    # bending stress at the clamp per unit modal coordinate: E (h/2) phi''(0), phi''(0) =
+    # norm 2 beta^2 / L^2 for the clamped-free shape
+    stress = youngs_modulus_pa * thickness_m / 2 * norm * 2 * BETA1_L**2 / length**2
+    info = {"equivalent_length_m": length, "beam_mass_kg": density_kg_m3 * area * length,
+            "stress_per_modal_coordinate_pa": float(stress)}
     return (mode,), float(static), info
 
 

@@ -1,0 +1,191 @@
+"""Matplotlib figures of the report (Agg canvas, no pyplot state); each returns PNG bytes."""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+
+import numpy as np
+
+from reedsim.build import VALVE_NAMES
+
+logger = logging.getLogger(__name__)
+
+DPI = 110
+LAYOUT = "constrained"
+ROUTE_STYLE = {"computed": {"color": "C0", "ls": "-"}, "analytic": {"color": "C1", "ls": "--"}}
+
+
+def _figure(width_in: float, height_in: float, ncols: int = 1, nrows: int = 1):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout=LAYOUT)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    return fig, axes.ravel()
+
+
+def _png(fig) -> bytes:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _label(route, result):
+    return f"{route}: {result.valves.descriptions[route]['suction']}"
+
+
+def pv_diagram(result) -> bytes:
+    """Cylinder pressure against volume, both routes: linear (left) and log-log (right)."""
+    fig, axes = _figure(11.0, 4.2, ncols=2)
+    cyc = result.primary
+    for ax, log in zip(axes, (False, True), strict=True):
+        for route, c in result.cycles.results.items():
+            ax.plot(np.asarray(c.volume_m3) * 1e6, np.asarray(c.pressure_pa) / 1e5,
+                    label=f"{route} route", lw=1.3, **ROUTE_STYLE[route])
+        for name, p in (("suction", cyc.inputs.suction_pressure_pa),
+                        ("discharge", cyc.inputs.discharge_pressure_pa)):
+            ax.axhline(p / 1e5, color="0.5", lw=0.8, ls=":")
+            ax.text(0.98, p / 1e5, f"{name} {p / 1e5:.2f} bar", ha="right", va="bottom",
+                    fontsize=8, color="0.35", transform=ax.get_yaxis_transform())
+        if log:
+            from matplotlib.ticker import NullFormatter
+
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("cylinder volume [cm³]")
+        ax.set_ylabel("cylinder pressure [bar]")
+        ax.set_title("p-V diagram" + (" (log-log)" if log else ""))
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center")
+    return _png(fig)
+
+
+def lifts(result) -> bytes:
+    """Valve lift against crank angle, opening/closing marks, stop height; both routes."""
+    fig, axes = _figure(9.5, 5.6, nrows=2)
+    for ax, valve in zip(axes, VALVE_NAMES, strict=True):
+        stop = None
+        for route, cyc in result.cycles.results.items():
+            style = ROUTE_STYLE[route]
+            ax.plot(cyc.theta_deg, np.asarray(getattr(cyc, f"{valve}_lift_m")) * 1e3,
+                    lw=1.2, label=f"{route}: {result.valves.descriptions[route][valve]}",
+                    **style)
+            ev = getattr(cyc, f"{valve}_events")
+            for angle, marker in ((ev.open_angle_deg, "^"), (ev.close_angle_deg, "v")):
+                if angle is not None:
+                    ax.axvline(angle, color=style["color"], ls=style["ls"], lw=0.7, alpha=0.7)
+                    ax.plot([angle], [0.0], marker=marker, color=style["color"], ms=7,
+                            ls="none")
+            stop = cyc.inputs.suction.stop_lift_m if valve == "suction" else \
+                cyc.inputs.discharge.stop_lift_m
+        if stop is not None:
+            ax.axhline(stop * 1e3, color="k", lw=1.0, ls="-.", label=f"stop {stop * 1e3:.2f} mm")
+        ax.set_xlim(0, 360)
+        ax.set_xticks(range(0, 361, 45))
+        ax.set_ylabel(f"{valve} lift [mm]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1].set_xlabel("crank angle [deg] (0 = top dead centre); ^ opens, v closes")
+    return _png(fig)
+
+
+def mass_flow(result) -> bytes:
+    """Mass flow through each valve against crank angle (positive forward), both routes."""
+    fig, (ax,) = _figure(7.6, 3.6)
+    for route, cyc in result.cycles.results.items():
+        style = ROUTE_STYLE[route]
+        for valve, lw in (("suction", 1.3), ("discharge", 0.9)):
+            ax.plot(cyc.theta_deg, np.asarray(getattr(cyc, f"{valve}_mass_flow_kg_s")) * 1e3,
+                    lw=lw, color=style["color"] if valve == "suction" else
+                    ("C2" if route == "computed" else "C3"), ls=style["ls"],
+                    label=f"{valve}, {route} route")
+    ax.axhline(0.0, color="0.4", lw=0.6)
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 45))
+    ax.set_xlabel("crank angle [deg]")
+    ax.set_ylabel("mass flow [g/s] (forward > 0)")
+    ax.set_title("valve mass flow")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return _png(fig)
+
+
+def flow_coefficients(result) -> bytes:
+    """Cd_port = A_ef / A_port and Cf = A_fe / A_port against lift / d, each backend."""
+    fig, axes = _figure(7.6, 3.8, ncols=2)
+    for i, valve in enumerate(VALVE_NAMES):
+        table = result.flows.valves[valve].table
+        analytic = result.valves.routes["analytic"][valve].flow
+        d = table.port_diameter_m
+        color = f"C{i}"
+        rey = "" if table.reynolds_number is None else f", Re {table.reynolds_number:.0f}"
+        for t, ls, mk, label in ((table, "-", "o", f"{table.backend} ({table.section}{rey})"),
+                                 (analytic, "--", None, "analytic")):
+            x = np.asarray(t.lift_m) / d
+            axes[0].plot(x, np.asarray(t.effective_flow_area_m2) / t.port_area_m2, ls=ls,
+                         marker=mk, ms=3, color=color, label=f"{valve}: {label}")
+            axes[1].plot(x, np.asarray(t.effective_force_area_m2) / t.port_area_m2, ls=ls,
+                         marker=mk, ms=3, color=color, label=f"{valve}: {label}")
+    axes[0].set_ylabel("Cd_port = A_ef / A_port")
+    axes[1].set_ylabel("Cf = A_fe / A_port")
+    axes[0].set_title("effective flow area")
+    axes[1].set_title("effective force area")
+    for ax in axes:
+        ax.set_xlabel("lift / port diameter")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    return _png(fig)
+
+
+def flow_sections(result, *, n_lifts: int = 3) -> bytes | None:
+    """The solved flow sections at a few lifts, with the free streamlines of the potential
+    backend (its 'flow field': the jet boundaries); ``None`` when the backend is not potential."""
+    from geometry.sections import flow_section
+
+    valves = [v for v in VALVE_NAMES if result.flows.valves[v].table.backend == "potential"]
+    if not valves:
+        return None
+    from cfd.potential import solve_section
+
+    fig, axes = _figure(7.6, 2.9 * len(valves), ncols=n_lifts, nrows=len(valves))
+    for row, valve in enumerate(valves):
+        table = result.flows.valves[valve].table
+        sec = result.case.get(f"{valve}_valve.port.seat_land_width_m")
+        width = result.geometries.valves[valve].width_m
+        picks = np.linspace(1, len(table.lift_m) - 1, n_lifts).round().astype(int)
+        for col, k in enumerate(picks):
+            ax = axes[row * n_lifts + col]
+            lift = float(table.lift_m[k])
+            s = flow_section(table.section, lift_m=lift, port_diameter_m=table.port_diameter_m,
+                             reed_width_m=width, seat_land_width_m=sec)
+            v = np.vstack([s.vertices_m, s.vertices_m[:1]]) * 1e3
+            ax.fill(v[:, 0], v[:, 1], color="#dbe9f6", lw=0)
+            for i, tag in enumerate(s.edge_tags):
+                seg = v[i:i + 2]
+                ax.plot(seg[:, 0], seg[:, 1], color="k" if tag not in ("inlet", "outlet",
+                        "symmetry") else "0.6", lw=1.2 if tag == "reed" else 0.8)
+            try:
+                sol = solve_section(s)
+                for side in ("a", "b"):
+                    z = sol.free_streamline(side) * 1e3
+                    ax.plot(z.real, z.imag, color="C3", lw=1.0)
+            except Exception as exc:  # noqa: BLE001 - a figure, not a number
+                logger.info("free streamline of %s at %.3g m not drawn: %s", valve, lift, exc)
+            half = 0.5 * s.reed_width_m * 1e3
+            ax.set_xlim(0.0, 1.7 * half)
+            ax.set_ylim(-0.9 * half, lift * 1e3 + 0.9 * half)
+            ax.set_aspect("equal")
+            ax.set_title(f"{valve}, lift {lift * 1e3:.2f} mm", fontsize=8)
+            ax.tick_params(labelsize=6)
+            ax.set_xlabel("x [mm]", fontsize=7)
+    return _png(fig)
+
+
+def finite(x) -> bool:
+    return x is not None and math.isfinite(float(x))

@@ -43,3 +43,27 @@ def test_cycle_unwritable_out_exits_2(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["cycle", "--out", str(blocker / "sub"), "--no-entitlement"]) == 2
     assert "not writable" in capsys.readouterr().err
+
+
+BAD_FILES = [
+    ("bore_m = 0.0240", "bore_m = \"wide\"", "compressor.bore_m: expected a number > 0"),
+    ("bore_m = 0.0240", "", "compressor.bore_m: missing key"),
+    ("stroke_m = 0.0150", "stroke_m = -0.015", "compressor.stroke_m: expected a number > 0"),
+    ('refrigerant = "R600a"', 'refrigerant = "R600x"', "unknown refrigerant 'R600x'"),
+    ("stop_lift_m = 0.0010", "stop_lift_m = 0.0", "discharge_valve.stop_lift_m: expected a stop"),
+    ("speed_hz = 50.0", "speed_hz = 50.0\nspeed_rpm = 3000", "operating_point.speed_rpm: unknown key"),
+]
+
+
+def test_cycle_cli_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
+    from reedsim.case import default_case_text
+
+    text = default_case_text()
+    for i, (old, new, message) in enumerate(BAD_FILES):
+        assert old in text
+        path = tmp_path / f"bad{i}.toml"
+        path.write_text(text.replace(old, new, 1))
+        assert main(["cycle", str(path), "--no-entitlement"]) == 2
+        err = capsys.readouterr().err
+        assert message in err, err
+        assert str(path) in err and err.count("\n") == 1 and "Traceback" not in err

@@ -361,7 +361,7 @@ def _size_field(gmsh, geometry, ents, element, refined):
     f.setNumbers(both, "FieldsList", fields)
     f.setAsBackgroundMesh(both)
     for name, value in (("Mesh.MeshSizeFromPoints", 0), ("Mesh.MeshSizeFromCurvature", 0),
-                        ("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.Algorithm", 6),
+                        ("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.Algorithm", 5),
                         ("Mesh.MeshSizeMax", element)):
         gmsh.option.setNumber(name, value)
 

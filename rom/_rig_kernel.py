@@ -242,30 +242,34 @@ def _dense(rc, s, out):
                                                                 + (1 - s) * rc[4, i])))
 
 
+TABLEAU_A = np.array([
+    [A21, 0.0, 0.0, 0.0, 0.0],
+    [A31, A32, 0.0, 0.0, 0.0],
+    [A41, A42, A43, 0.0, 0.0],
+    [A51, A52, A53, A54, 0.0],
+    [A61, A62, A63, A64, A65],
+    [B1, 0.0, B3, B4, B5]])
+TABLEAU_B6 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, B6])
+TABLEAU_C = np.array([C2, C3, C4, C5, 1.0, 1.0])
+
+
 @njit(cache=True)
 def _step(t, h, y, k1, g, flag, disc, trace, vp, modes, ft, ks, yt, y1, aux1):
-    """One DOPRI5 step: fills ks[1..6] (k2..k7) and y1; returns nothing."""
+    """One DOPRI5 step: fills ks (k2..k7) and y1, one right-hand-side call site (keeps the
+    compiled kernel small)."""
     ny = y.size
-    for i in range(ny):
-        yt[i] = y[i] + h * A21 * k1[i]
-    evaluate(t + C2 * h, yt, flag, g, disc, trace, vp, modes, ft, ks[0], aux1)
-    for i in range(ny):
-        yt[i] = y[i] + h * (A31 * k1[i] + A32 * ks[0, i])
-    evaluate(t + C3 * h, yt, flag, g, disc, trace, vp, modes, ft, ks[1], aux1)
-    for i in range(ny):
-        yt[i] = y[i] + h * (A41 * k1[i] + A42 * ks[0, i] + A43 * ks[1, i])
-    evaluate(t + C4 * h, yt, flag, g, disc, trace, vp, modes, ft, ks[2], aux1)
-    for i in range(ny):
-        yt[i] = y[i] + h * (A51 * k1[i] + A52 * ks[0, i] + A53 * ks[1, i] + A54 * ks[2, i])
-    evaluate(t + C5 * h, yt, flag, g, disc, trace, vp, modes, ft, ks[3], aux1)
-    for i in range(ny):
-        yt[i] = y[i] + h * (A61 * k1[i] + A62 * ks[0, i] + A63 * ks[1, i] + A64 * ks[2, i]
-                            + A65 * ks[3, i])
-    evaluate(t + h, yt, flag, g, disc, trace, vp, modes, ft, ks[4], aux1)
-    for i in range(ny):
-        y1[i] = y[i] + h * (B1 * k1[i] + B3 * ks[1, i] + B4 * ks[2, i] + B5 * ks[3, i]
-                            + B6 * ks[4, i])
-    evaluate(t + h, y1, flag, g, disc, trace, vp, modes, ft, ks[5], aux1)
+    for st in range(6):
+        for i in range(ny):
+            acc = TABLEAU_A[st, 0] * k1[i]
+            for j in range(1, st + 1):
+                if j < 5:
+                    acc += TABLEAU_A[st, j] * ks[j - 1, i]
+            acc += TABLEAU_B6[st] * ks[4, i]
+            yt[i] = y[i] + h * acc
+        if st == 5:
+            for i in range(ny):
+                y1[i] = yt[i]
+        evaluate(t + TABLEAU_C[st] * h, yt, flag, g, disc, trace, vp, modes, ft, ks[st], aux1)
 
 
 @njit(cache=True)

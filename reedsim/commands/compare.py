@@ -161,12 +161,13 @@ def compare_files(case, files, args) -> tuple[list[dict], list]:
         data.require("crank_angle_deg")
         data.check_increasing("crank_angle_deg")
         th = data["crank_angle_deg"]
+        fcase = _file_case(case, data)
+        lifts = measured_lifts(fcase, data, args)
         if th.size < 16 or th[-1] - th[0] < 180.0:
             raise DataFileError(f"{path}: {th.size} rows over {th[-1] - th[0]:.1f} deg: expected "
                                 "at least 16 rows covering one revolution")
-        fcase = _file_case(case, data)
         result = _model(fcase, cache)
-        for valve, (lift, source) in measured_lifts(fcase, data, args).items():
+        for valve, (lift, source) in lifts.items():
             model_lift = getattr(result, f"{valve}_lift_m")
             row = {"file": str(path), "valve": valve, "source": source,
                    "label": data.metadata.get("label"), "case_hash": fcase.hash(),

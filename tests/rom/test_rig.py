@@ -16,8 +16,14 @@ from scipy.optimize import brentq
 from reedsim import build
 from rom.errors import ModelError
 from rom.flow import ValveFlow
-from rom.rig import (ConstantOpening, RigInputs, SlottedDisc, oscillation_metrics, pulse_metrics,
-                     simulate_rig)
+from rom.rig import (
+    ConstantOpening,
+    RigInputs,
+    SlottedDisc,
+    oscillation_metrics,
+    pulse_metrics,
+    simulate_rig,
+)
 
 DISC = SlottedDisc(4, 8.0, 0.010, 0.05, 0.006)
 

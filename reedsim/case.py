@@ -330,6 +330,10 @@ def _check_valve(source: str, name: str, valve: dict, base_dir: Path) -> None:
         if not (base_dir / reed["file"]).is_file():
             raise _err(source, f"{name}.reed.file", f"file not found: {reed['file']}")
         return
+    for key in ("free_length_m", "width_m"):
+        if key not in reed:
+            raise _err(source, f"{name}.reed.{key}",
+                       f"missing key (expected a number > 0 for shape = {reed['shape']!r})")
     if reed["shape"] == "necked_tongue":
         for key in ("neck_width_m", "neck_length_m"):
             if key not in reed:

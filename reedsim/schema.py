@@ -131,8 +131,10 @@ REED = [
        optional=True),
     _s("file_unit", "unit of lengths in the CAD file when it has none (STL): 'm', 'mm', 'in'",
        optional=True, choices=("m", "mm", "um", "cm", "in")),
-    _f("free_length_m", "free length from the clamp line to the tip"),
-    _f("width_m", "reed width (of the straight part)"),
+    _f("free_length_m", "free length from the clamp line to the tip (required unless "
+       "shape = 'file')", optional=True),
+    _f("width_m", "reed width of the straight part (required unless shape = 'file')",
+       optional=True),
     _f("thickness_m", "reed thickness"),
     _f("neck_width_m", "width of the neck ('necked_tongue')", optional=True),
     _f("neck_length_m", "length of the neck from the clamp line ('necked_tongue')",

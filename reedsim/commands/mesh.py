@@ -13,7 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from geometry import Port, ReedGeometry, ReedMesh, mesh_reed, read_cad, reed_geometry
+from typing import TYPE_CHECKING
+
 from reedsim.case import Case
 from reedsim.commands._common import (
     VALVE_CHOICES,
@@ -22,6 +23,9 @@ from reedsim.commands._common import (
     output_dir,
     print_json,
 )
+
+if TYPE_CHECKING:  # heavy imports (gmsh) only when a command runs: the CLI starts fast
+    from geometry import ReedGeometry, ReedMesh
 
 NAME = "mesh"
 HELP = "mesh the reed planforms (gmsh) and report nodes, elements, area, quality and tags"
@@ -42,6 +46,8 @@ def geometry_from_valve(case: Case, valve_name: str) -> ReedGeometry:
     The port centre is ``(center_from_clamp_m, 0)`` in the reed frame: on the reed axis for
     parametric shapes, on the line through the middle of the clamped edge for CAD files.
     """
+    from geometry import Port, read_cad, reed_geometry
+
     valve = getattr(case, valve_name)
     reed, port = valve.reed, valve.port
     p = Port((port.center_from_clamp_m, 0.0), port.diameter_m, port.seat_land_width_m)
@@ -59,6 +65,8 @@ def geometry_from_valve(case: Case, valve_name: str) -> ReedGeometry:
 
 def mesh_from_valve(case: Case, valve_name: str) -> ReedMesh:
     """Geometry and mesh of one valve, with the case's ``[<valve>.mesh]`` sizes and order."""
+    from geometry import mesh_reed
+
     m = getattr(case, valve_name).mesh
     return mesh_reed(geometry_from_valve(case, valve_name), element_size_m=m.element_size_m,
                      refined_size_m=m.refined_size_m, order=m.order)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import sys
 
-from fem import StructuralModel, solve_modes
-from fem.export import write_modes_vtu
+from typing import TYPE_CHECKING
+
 from reedsim.case import Case
 from reedsim.commands._common import (
     VALVE_CHOICES,
@@ -23,6 +23,9 @@ from reedsim.commands._common import (
     print_json,
 )
 from reedsim.commands.mesh import mesh_from_valve
+
+if TYPE_CHECKING:  # scipy.sparse and the FEM only when a command runs: the CLI starts fast
+    from fem import StructuralModel
 
 NAME = "modal"
 HELP = "plate FEM modes of the reeds: frequencies, types, modal mass and stiffness at the port"
@@ -47,6 +50,8 @@ def add_arguments(parser) -> None:
 def structural_model_from_valve(case: Case, valve_name: str, *, n_modes: int | None = None,
                                 element: str | None = None) -> StructuralModel:
     """Mesh and solve one valve's reed with the case's mesh, material and FEM settings."""
+    from fem import solve_modes
+
     valve = getattr(case, valve_name)
     mat = valve.material
     return solve_modes(mesh_from_valve(case, valve_name), youngs_modulus_pa=mat.youngs_modulus_pa,
@@ -98,6 +103,8 @@ def _text(name: str, r: dict) -> str:
 
 
 def run(args) -> int:
+    from fem.export import write_modes_vtu
+
     case = load_case(args)
     out = output_dir(args.out)
     names = [VALVE_CHOICES[args.valve]] if args.valve else list(VALVE_CHOICES.values())

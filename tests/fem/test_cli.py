@@ -6,6 +6,7 @@ import json
 
 import meshio
 import numpy as np
+import pytest
 
 from reedsim.cli import main
 
@@ -25,9 +26,14 @@ def test_modal_json_has_the_mode_table(capsys):
     assert report["element"] == "argyris"
     torsion = [i for i, t in enumerate(report["mode_types"]) if t == "torsion"]
     assert torsion and all(report["modal_mass_kg"][i] is None for i in torsion)
-    # first mode of the 13 x 6.5 x 0.2 mm steel tongue: beam theory 1.8751^2 sqrt(EI/(rho A
-    # L^4)) is 1160 Hz for a rectangle; the round tip lowers the tip mass and stiffness
-    assert 1000 < report["frequencies_hz"][0] < 1300
+    # first mode of the default discharge tongue against Euler-Bernoulli theory for the
+    # equal-area rectangle (rom's "beam" structure): the plate is a few per cent stiffer
+    # (plate action, the true tip shape), so 5 % is the bound
+    from reedsim import build
+    from reedsim.case import load
+
+    beam = build.valve_from_case(load(), "discharge").modes[0].frequency_hz
+    assert report["frequencies_hz"][0] == pytest.approx(beam, rel=0.05)
 
 
 def test_modal_text_and_vtu(capsys, tmp_path):

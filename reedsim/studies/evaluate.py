@@ -9,7 +9,9 @@ and the analytic flow table); a cached pipeline route can be registered beside i
 by name without touching the executors. Stages are memoised per worker by case hash, so a
 ratio-only sweep builds its valves once and reruns only the cycle.
 
-Stress per point (peak bending stress at the largest lift reached, quasi-static):
+Stress per point: the cycle's own peak bending stress over the revolution
+(``peak_bending_stress_pa`` of the valve summary, from the stress per modal coordinate of the
+valve model) when the cycle reports it; otherwise a quasi-static estimate at the peak lift:
 
 - structure = "beam" (**beam estimate**): a cantilever with a point load at the port,
   ``F = 3 E I x / a^3``, ``M = F a`` at the clamp, ``sigma = M (h/2) / I = 3 E h x / (2 a^2)``,
@@ -218,7 +220,9 @@ def row_from_result(result, stages: Stages) -> dict:
         vs = s[v]
         for q in VALVE_QUANTITIES[:-2]:
             row[f"{v}_{q}"] = vs[q]
-        stress = stages.stress_per_lift_pa_per_m[v] * vs["peak_lift_m"]
+        stress = vs.get("peak_bending_stress_pa")  # the cycle's own, over the revolution
+        if stress is None:
+            stress = stages.stress_per_lift_pa_per_m[v] * vs["peak_lift_m"]
         row[f"{v}_max_stress_pa"] = stress
         row[f"{v}_fatigue_margin"] = (stages.endurance_limit_pa[v] / stress
                                       if stress > 0 else math.inf)

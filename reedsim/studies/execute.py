@@ -27,6 +27,7 @@ class SerialExecutor:
     """Everything in this process, one point after another (tests, ``--workers 1``)."""
 
     workers = 1
+    in_process = True
 
     def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None):
         for chain in chains:
@@ -47,22 +48,34 @@ class SerialExecutor:
         self.close()
 
 
-def _chain_start(prev, start):
-    """On a worker: warm start from the previous outcome if it succeeded."""
-    if isinstance(prev, ev.Outcome):
-        return prev if prev.status == "ok" else start
-    return start
-
-
-def _evaluate_after(task: ev.PointTask, prev, start):
-    return ev.evaluate_task(task, _chain_start(prev, start))
+def _evaluate_chunk(tasks: list[ev.PointTask], prev, start) -> list[ev.Outcome]:
+    """On a worker: a few consecutive points of a chain, each warm-started from the last
+    success (``prev``: the previous chunk's outcomes)."""
+    warm = start
+    for o in prev or ():
+        if o.status == "ok":
+            warm = o
+    outs = []
+    for task in tasks:
+        out = ev.evaluate_task(task, warm)
+        if out.status == "ok":
+            warm = out
+        outs.append(out)
+    return outs
 
 
 class DaskExecutor:
     """A dask.distributed client: a LocalCluster (one single-threaded worker process per
-    core by default) or an existing scheduler at ``address``."""
+    core by default) or an existing scheduler at ``address``.
 
-    def __init__(self, *, address: str | None = None, workers: int | None = None):
+    ``points_per_task``: consecutive points of a chain evaluated in one dask task (a cycle
+    takes ~0.1 s, so one point per task would spend a good part of it on scheduling round
+    trips); their results reach the client, and the store, together.
+    """
+
+    def __init__(self, *, address: str | None = None, workers: int | None = None,
+                 points_per_task: int = 4):
+        self.points_per_task = max(1, int(points_per_task))
         self.address = address
         self.n_workers = workers or os.cpu_count() or 1
         self._cluster = None
@@ -73,6 +86,8 @@ class DaskExecutor:
         if self._client is None:
             self._client = self._connect()
         return self._client
+
+    in_process = False
 
     @property
     def workers(self) -> int:
@@ -85,9 +100,13 @@ class DaskExecutor:
             logger.info("connecting to the dask scheduler at %s", self.address)
             return Client(self.address)
         logger.info("starting a dask LocalCluster with %d workers", self.n_workers)
+        # the in-process scheduler logs its start and close at INFO: keep the CLI quiet
+        logging.getLogger("distributed").setLevel(max(logging.WARNING, logger.getEffectiveLevel()))
         self._cluster = LocalCluster(
             n_workers=self.n_workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.ERROR)
+            # no fixed dashboard port: None would still bind the scheduler's HTTP server to
+            # 8787 and warn when another cluster holds it; a free local port never clashes
+            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
         return Client(self._cluster)
 
     def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None):
@@ -95,16 +114,19 @@ class DaskExecutor:
 
         client = self.client
         tasks, futures = {}, []
+        k = self.points_per_task
         for chain in chains:
             prev = None
-            for task in chain:
-                fut = client.submit(_evaluate_after, task, prev, start, pure=False)
-                tasks[fut.key] = task
+            for i in range(0, len(chain), k):
+                chunk = list(chain[i:i + k])
+                fut = client.submit(_evaluate_chunk, chunk, prev, start, pure=False)
+                tasks[fut.key] = chunk
                 futures.append(fut)
                 prev = fut
         try:
             for fut in as_completed(futures):
-                on_done(_result(fut, tasks[fut.key]))
+                for out in _results(fut, tasks[fut.key]):
+                    on_done(out)
         except BaseException:
             client.cancel(futures)
             raise
@@ -124,12 +146,12 @@ class DaskExecutor:
         self.close()
 
 
-def _result(fut, task: ev.PointTask) -> ev.Outcome:
+def _results(fut, chunk: list[ev.PointTask]) -> list[ev.Outcome]:
     try:
         return fut.result()
     except Exception as exc:  # a lost worker or an unpicklable result: record, go on
-        return ev.Outcome(task.key, task.index, task.point, "error",
-                          error=f"{type(exc).__name__}: {exc}")
+        return [ev.Outcome(t.key, t.index, t.point, "error",
+                           error=f"{type(exc).__name__}: {exc}") for t in chunk]
 
 
 def make_executor(*, workers: int | None = None, scheduler: str | None = None):

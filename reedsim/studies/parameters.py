@@ -188,5 +188,8 @@ def scale_valve(valve: ValveModel, *, stiffness_ratio: float = 1.0,
     modes = tuple(replace(m, phi_port=m.phi_port / root_m, gamma_port=m.gamma_port / root_m,
                           frequency_hz=m.frequency_hz * freq) for m in valve.modes)
     static = valve.static_stiffness_n_per_m
-    return replace(valve, modes=modes,
-                   static_stiffness_n_per_m=None if static is None else static * stiffness_ratio)
+    changes = {"static_stiffness_n_per_m": None if static is None else static * stiffness_ratio}
+    stress = getattr(valve, "stress_per_modal_coordinate_pa", None)
+    if stress is not None:  # the same stress per unit lift: x = phi q, phi' = phi / sqrt(m)
+        changes["stress_per_modal_coordinate_pa"] = tuple(v / root_m for v in stress)
+    return replace(valve, modes=modes, **changes)

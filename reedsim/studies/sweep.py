@@ -74,9 +74,10 @@ def snake_order(params: list[Parameter]) -> list[int]:
     return [sum(i * s for i, s in zip(idx, strides, strict=True)) for idx in _snake(dims)]
 
 
-def chains_for(order: list[int], workers: int) -> list[list[int]]:
-    """Cut an order into contiguous chains: one for one worker, else two per worker."""
-    n_chains = 1 if workers <= 1 else min(len(order), 2 * workers)
+def chains_for(order: list[int], workers: int, *, in_process: bool = False) -> list[list[int]]:
+    """Cut an order into contiguous chains: one in-process, else two per worker (so a
+    worker has a second chain to run while the next task of the first is scheduled)."""
+    n_chains = 1 if in_process else min(len(order), 2 * max(workers, 1))
     size = math.ceil(len(order) / max(n_chains, 1)) if order else 1
     return [order[i:i + size] for i in range(0, len(order), size)]
 
@@ -87,6 +88,8 @@ def run_sweep(study, params: list[Parameter], *, traces: bool = False) -> StudyT
         raise StudyError("sweep: give at least one --vary KEY=START:STOP:N")
     check_against_case(study.case, params)
     points = grid_points(params)
-    chains = chains_for(snake_order(params), study.executor.workers)
+    ex = study.executor
+    chains = chains_for(snake_order(params), ex.workers,
+                        in_process=getattr(ex, "in_process", False))
     outcomes = study.evaluate(points, chains=chains, traces=traces)
     return StudyTable(tuple(params), tuple(outcomes))

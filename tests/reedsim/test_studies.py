@@ -62,6 +62,10 @@ def test_ratio_mapping_scales_port_mass_and_stiffness_and_keeps_eta(case):
     assert out.eta == pytest.approx(valve.eta, rel=1e-12)
     assert out.static_stiffness_n_per_m == pytest.approx(2.5 * valve.static_stiffness_n_per_m,
                                                          rel=1e-12)
+    # stress per unit port lift (stress per modal coordinate / phi_port) is kept
+    per_lift = valve.stress_per_modal_coordinate_pa[0] / valve.modes[0].phi_port
+    assert out.stress_per_modal_coordinate_pa[0] / out.modes[0].phi_port == pytest.approx(
+        per_lift, rel=1e-12)
 
 
 def test_snake_order_visits_every_point_once_by_single_steps():
@@ -97,13 +101,20 @@ def test_geometry_sweep_equals_points_run_one_by_one(case):
         alone = simulate(build.cycle_inputs(c)).summary()
         assert out.row["eer_btu_per_wh"] == pytest.approx(alone["eer_btu_per_wh"],
                                                           rel=_rtol(case))
-        # beam estimate sigma = 3 E h x / (2 a^2) at the peak lift (docs/studies.md)
+        # the cycle's own peak bending stress over the revolution is the table's
+        stress = alone["suction"]["peak_bending_stress_pa"]
+        assert out.row["suction_max_stress_pa"] == pytest.approx(stress, rel=_rtol(case))
         sec = c.suction_valve
-        sigma = (3 * sec.material.youngs_modulus_pa * value * out.row["suction_peak_lift_m"]
-                 / (2 * sec.port.center_from_clamp_m ** 2))
-        assert out.row["suction_max_stress_pa"] == pytest.approx(sigma, rel=1e-12)
         assert out.row["suction_fatigue_margin"] == pytest.approx(
-            sec.material.endurance_limit_pa / sigma, rel=1e-12)
+            sec.material.endurance_limit_pa / out.row["suction_max_stress_pa"], rel=1e-12)
+        # the quasi-static beam estimate sigma = 3 E h x / (2 a^2) at the peak lift (the
+        # fallback, docs/studies.md) agrees with the modal stress to 10 %: a point load at
+        # the port versus the first mode's curvature at the clamp (Roark, Table 8.1 case 1a)
+        sigma = ev.beam_stress_per_lift(c, "suction") * out.row["suction_peak_lift_m"]
+        assert sigma == pytest.approx(3 * sec.material.youngs_modulus_pa * value
+                                      * out.row["suction_peak_lift_m"]
+                                      / (2 * sec.port.center_from_clamp_m ** 2), rel=1e-12)
+        assert sigma == pytest.approx(stress, rel=0.1)
     # a thicker reed lifts less: peak lift falls monotonically with thickness
     lifts = [o.row["suction_peak_lift_m"] for o in table.outcomes]
     assert lifts[0] > lifts[1] > lifts[2]

@@ -14,7 +14,7 @@ from rom.cycle import CycleInputs, Plenum, SolverOptions
 from rom.flow import ValveFlow, analytic_flow, as_valve_flow
 from rom.kinematics import Kinematics
 from rom.properties import gas_model
-from rom.valve import ValveModel, beam_modes, modes_from_structural_model
+from rom.valve import ValveMode, ValveModel, beam_modes, modes_from_structural_model
 
 VALVE_NAMES = ("suction", "discharge")
 
@@ -62,6 +62,8 @@ def valve_from_case(case: Case, valve: str, *, structural=None, flow=None) -> Va
                                             damping_ratio=sec.damping_ratio)
         static = float(structural.static_stiffness_point_n_per_m)
         stress = _plate_modal_stress(structural, sec.modes)
+    elif sec.structure == "identified":
+        modes, static, stress = _identified_modes(case, valve)
     else:
         if reed.shape == "file":
             raise CaseError(f"{valve}_valve.structure = 'beam' needs a parametric reed shape; "
@@ -83,6 +85,31 @@ def valve_from_case(case: Case, valve: str, *, structural=None, flow=None) -> Va
         oil_film_thickness_m=sec.oil_film_thickness_m, seat_land_width_m=port.seat_land_width_m,
         structure=sec.structure, static_stiffness_n_per_m=static,
         stress_per_modal_coordinate_pa=stress, endurance_limit_pa=mat.endurance_limit_pa)
+
+
+def _identified_modes(case: Case, valve: str):
+    """Mode 1 from a measured frequency and modal mass; the port-mean factor eta and the
+    stress per unit lift come from beam theory of the reed (eta is within 0.2 % of 1 for a
+    reed over its port, docs/rom.md)."""
+    sec = getattr(case, f"{valve}_valve")
+    reed, mat, port = sec.reed, sec.material, sec.port
+    mass = sec.identified_modal_mass_kg
+    phi = 1.0 / np.sqrt(mass)
+    eta, stress_per_lift = 1.0, None
+    if reed.shape != "file":
+        (beam,), _k, info = beam_modes(
+            free_length_m=reed.free_length_m, width_m=reed.width_m,
+            thickness_m=reed.thickness_m, youngs_modulus_pa=mat.youngs_modulus_pa,
+            density_kg_m3=mat.density_kg_m3, port_center_m=port.center_from_clamp_m,
+            port_diameter_m=port.diameter_m, damping_ratio=sec.damping_ratio, shape=reed.shape)
+        eta = beam.gamma_port / (np.pi * port.diameter_m**2 / 4 * beam.phi_port)
+        stress_per_lift = info["stress_per_modal_coordinate_pa"] / beam.phi_port
+    area = np.pi * port.diameter_m**2 / 4
+    mode = ValveMode(sec.identified_natural_frequency_hz, sec.damping_ratio, phi,
+                     eta * area * phi, "bending")
+    omega = 2 * np.pi * sec.identified_natural_frequency_hz
+    stress = None if stress_per_lift is None else (stress_per_lift * phi,)
+    return (mode,), omega**2 * mass, stress
 
 
 def _plate_modal_stress(structural, n_modes: int) -> tuple[float, ...] | None:

@@ -317,6 +317,11 @@ def _cross_check(data: dict, source: str, base_dir: Path) -> None:
 
 def _check_valve(source: str, name: str, valve: dict, base_dir: Path) -> None:
     reed, port = valve["reed"], valve["port"]
+    if valve["structure"] == "identified":
+        for key in ("identified_natural_frequency_hz", "identified_modal_mass_kg"):
+            if key not in valve:
+                raise _err(source, f"{name}.{key}",
+                           "missing key (structure = 'identified' needs it)")
     stop = valve.get("stop_lift_m")
     if stop is not None and stop <= 0:
         raise _err(source, f"{name}.stop_lift_m",

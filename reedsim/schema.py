@@ -112,8 +112,14 @@ VALVE = [
     _f("stop_restitution", "coefficient of restitution at the stop", 0.3, "fraction"),
     _f("contact_rest_speed_m_s", "impacts slower than this come to rest on the seat or stop",
        1e-3),
-    _s("structure", "reed stiffness and mass: 'beam' (Euler-Bernoulli cantilever) or 'plate' "
-       "(Kirchhoff plate FEM)", "beam", ("beam", "plate")),
+    _s("structure", "reed stiffness and mass: 'beam' (Euler-Bernoulli cantilever), 'plate' "
+       "(Kirchhoff plate FEM) or 'identified' (mode 1 from identified_natural_frequency_hz "
+       "and identified_modal_mass_kg, e.g. from `reedsim rig identify`)", "beam",
+       ("beam", "plate", "identified")),
+    _f("identified_natural_frequency_hz", "measured first natural frequency of the reed "
+       "(structure = 'identified')", optional=True),
+    _f("identified_modal_mass_kg", "measured port-referred modal mass of mode 1 "
+       "(structure = 'identified')", optional=True),
     _i("modes", "number of structural modes in the valve model ('plate' only)", 1),
     _f("leakage_gap_m", "equivalent gap of a closed valve for leakage (0: tight)", 0.0,
        "nonnegative"),

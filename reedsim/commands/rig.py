@@ -304,6 +304,10 @@ def case_fragment(valve: str, ident, modal, *, source: str) -> str:
              f"{ident.damping_ratio:.6g} +- {ident.damping_ratio_uncertainty:.2g} "
              f"({ident.kind}, {ident.samples} samples, {ident.cycles:.1f} cycles)",
              f"[{VALVE_CHOICES[valve]}]"]
+    if modal is not None:  # the bridge to the compressor model: the cycle uses these values
+        lines += ['structure = "identified"',
+                  f"identified_natural_frequency_hz = {ident.natural_frequency_hz:.8g}",
+                  f"identified_modal_mass_kg = {modal.modal_mass_kg:.8g}"]
     if ident.damping_ratio >= 0:
         lines.append(f"damping_ratio = {ident.damping_ratio:.6g}")
     else:

@@ -67,3 +67,26 @@ def test_cycle_cli_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err, err
         assert str(path) in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_identified_structure_reproduces_the_beam_valve(default_case):
+    """A valve given by its measured frequency and modal mass (the rig's output) is the same
+    valve as the beam model with those values: same cycle."""
+    import pytest
+
+    from reedsim import build
+    from rom.cycle import simulate
+
+    beam = build.valve_from_case(default_case, "suction")
+    case = default_case.replace({
+        "suction_valve.structure": "identified",
+        "suction_valve.identified_natural_frequency_hz": beam.modes[0].frequency_hz,
+        "suction_valve.identified_modal_mass_kg": beam.modal_mass_kg})
+    ident = build.valve_from_case(case, "suction")
+    assert ident.modes[0].gamma_port == pytest.approx(beam.modes[0].gamma_port, rel=1e-12)
+    a = simulate(build.cycle_inputs(default_case)).eer_btu_per_wh
+    b = simulate(build.cycle_inputs(case)).eer_btu_per_wh
+    assert a == pytest.approx(b, rel=1e-4)  # round-off in omega, within the periodic tolerance
+    with pytest.raises(ValueError, match="identified_modal_mass_kg"):
+        default_case.replace({"suction_valve.structure": "identified",
+                              "suction_valve.identified_natural_frequency_hz": 300.0})

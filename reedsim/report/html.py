@@ -52,6 +52,17 @@ figcaption{font-size:.85em;color:#555;max-width:900px}
 .note{color:#8a5a00;background:#fff6e0;padding:4px 8px;border-radius:3px}
 .muted{color:#666;font-size:.9em}
 """
+#: records on <body> how many figures the browser decoded (read by the headless-browser test)
+SCRIPT = """<script>
+window.addEventListener("load", function () {
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) {
+    if (imgs[i].complete && imgs[i].naturalWidth > 0) { ok++; }
+  }
+  document.body.setAttribute("data-images-total", String(imgs.length));
+  document.body.setAttribute("data-images-loaded", String(ok));
+});
+</script>"""
 
 
 def _get(data: dict, path: str):
@@ -206,7 +217,8 @@ def build_html(data: dict, images: dict | None, *, notes=()) -> str:
 
     parts = [
         "<!DOCTYPE html><html lang=en><head><meta charset=utf-8>",
-        f"<title>reedsim report: {_esc(data['case'])}</title><style>{CSS}</style></head><body>",
+        f"<title>reedsim report: {_esc(data['case'])}</title><style>{CSS}</style>{SCRIPT}"
+        "</head><body>",
         "<h1>reedsim report</h1>",
         f"<p class=muted>case <code>{_esc(data['case'])}</code>, reedsim "
         f"{_esc(data['reedsim_version'])}</p>",

@@ -1,0 +1,161 @@
+"""The report in headless Chromium: screenshot, figures loaded and real, headings, numbers.
+
+Chromium comes from the system's package manager (`.ci/run` installs it). Each figure is
+also decoded from the page itself (base64 PNG) and must not be one flat colour.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import math
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run",
+         "--hide-scrollbars"]
+HEADINGS = ("Summary", "Entitlement", "Reed geometry and mesh", "Modes", "Flow", "Cycle",
+            "Provenance")
+#: 2 meshes, 2 mode sets, Cd/Cf curves, flow sections, p-V, lifts, mass flow
+MIN_FIGURES = 9
+
+pytestmark = pytest.mark.skipif(not Path(CHROMIUM).exists(),
+                                reason="chromium is installed by .ci/run")
+
+
+def _chromium(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    profile = tmp_path / "chromium-profile"
+    return subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args],
+                          capture_output=True, text=True, timeout=120, check=False)
+
+
+class _Page(HTMLParser):
+    """Collects headings, <img> sources, data-key cells and <body> attributes."""
+
+    def __init__(self):
+        super().__init__()
+        self.headings, self.images, self.cells, self.body = [], [], [], {}
+        self._tag, self._cell = None, None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag in ("h1", "h2", "h3"):
+            self._tag, self.headings = tag, self.headings + [""]
+        elif tag == "img":
+            self.images.append(a.get("src", ""))
+        elif tag == "body":
+            self.body = a
+        elif "data-key" in a:
+            self._cell = [a["data-key"], float(a.get("data-scale", 1)),
+                          int(a.get("data-digits", -1)), ""]
+
+    def handle_endtag(self, tag):
+        if tag == self._tag:
+            self._tag = None
+        if self._cell is not None and tag in ("td", "code"):
+            self.cells.append(tuple(self._cell))
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._tag:
+            self.headings[-1] += data
+        if self._cell is not None:
+            self._cell[3] += data
+
+
+def _lookup(data, path):
+    node = data
+    for part in path.split("."):
+        node = node[int(part)] if isinstance(node, list) else node[part]
+    return node
+
+
+@pytest.fixture(scope="module")
+def dom(cold_run, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("chromium")
+    proc = _chromium(tmp, "--virtual-time-budget=10000", "--dump-dom",
+                     (cold_run.out / "report.html").as_uri())
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    page = _Page()
+    page.feed(proc.stdout)
+    return page
+
+
+@pytest.mark.slow
+def test_screenshot_is_not_blank(cold_run, tmp_path):
+    from PIL import Image
+
+    shot = tmp_path / "report.png"
+    proc = _chromium(tmp_path, f"--screenshot={shot}", "--window-size=1400,5000",
+                     (cold_run.out / "report.html").as_uri())
+    assert shot.exists(), proc.stderr[-2000:]
+    img = np.asarray(Image.open(shot).convert("RGB"), float)
+    assert img.shape[:2] == (5000, 1400)
+    assert img.std() > 10.0                     # text, tables and figures, not a blank page
+    rows = img.std(axis=(1, 2))
+    assert (rows > 1.0).mean() > 0.3            # content over much of the page height
+
+
+@pytest.mark.slow
+def test_every_figure_loads_in_the_browser(dom):
+    total = int(dom.body["data-images-total"])
+    assert total == len(dom.images) >= MIN_FIGURES
+    assert int(dom.body["data-images-loaded"]) == total
+
+
+def test_every_figure_has_real_content(dom):
+    from PIL import Image
+
+    for src in dom.images:
+        assert src.startswith("data:image/png;base64,")         # self-contained
+        img = np.asarray(Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1])))
+                         .convert("RGB"), float)
+        assert min(img.shape[:2]) >= 200
+        assert img.std() > 5.0
+        colours = np.unique(img.reshape(-1, 3)[::7], axis=0)
+        assert len(colours) > 50                                 # shaded, not flat
+
+
+def test_expected_headings(dom):
+    assert dom.headings[0] == "reedsim report"
+    h = set(dom.headings)
+    assert all(x in h for x in HEADINGS)
+    assert {"suction reed", "discharge reed"} <= h
+
+
+def test_numbers_shown_equal_results_json(dom, cold_run):
+    """Every number cell carries its results.json path; its text is that value rounded to
+    the shown digits (tolerance: half the last digit)."""
+    data = cold_run.results
+    numeric = 0
+    for key, scale, digits, text in dom.cells:
+        value = _lookup(data, key)
+        text = text.strip()
+        if digits < 0:                                     # a code cell (the case hash)
+            assert text == value
+            continue
+        if value is None:
+            assert text == "n/a", key
+            continue
+        shown = float(text)
+        assert math.isclose(shown, value * scale, abs_tol=0.5 * 10.0**-digits * (1 + 1e-9)), key
+        numeric += 1
+    assert numeric > 100
+    keys = {c[0] for c in dom.cells}
+    for must in ("routes.computed.summary.eer_btu_per_wh", "routes.analytic.summary.cop",
+                 "routes.computed.summary.entitlement.suction_no_flutter_delta_eer_percent",
+                 "routes.computed.summary.discharge.stop_impact_velocity_m_s",
+                 "routes.computed.summary.suction.flutter_oscillations",
+                 "valves.suction.structure.frequencies_hz.0", "provenance.stages.0.seconds"):
+        assert must in keys
+    eer = data["summary"]["eer_btu_per_wh"]
+    html = (cold_run.out / "report.html").read_text()
+    assert re.search(rf">{eer:.3f}</td>", html)

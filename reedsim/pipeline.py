@@ -54,6 +54,8 @@ STAGE_FORMATS = {"geometry": 1, "mesh": 1, "modes": 1, "flow": 1}
 #: names of the stages, in order, as shown by the progress bar and the provenance
 STAGES = ("geometry", "mesh", "modes", "flow", "valves", "cycle", "entitlement", "report")
 OUTPUT_MARKER = ".reedsim-run"
+STRUCTURE_WORDS = {"beam": "beam theory", "plate": "plate FEM",
+                   "identified": "identified mode (rig)"}
 
 
 class PipelineError(ReedsimError, RuntimeError):
@@ -405,8 +407,8 @@ def valves_stage(case: Case, modes: Modes, flows: Flows, *, ctx: Context | None 
         structure = _valve_section(analytic_case, valve).structure
         routes["analytic"][valve] = valve_from_case(analytic_case, valve,
                                                     structural=modes.valves[valve])
-        desc["analytic"][valve] = forced.get(valve, "beam theory" if structure == "beam"
-                                             else "plate FEM") + ", analytic flow"
+        desc["analytic"][valve] = forced.get(valve, STRUCTURE_WORDS.get(structure, structure)) \
+            + ", analytic flow"
         ctx.progress.step(f"analytic {valve}")
     ctx.end("valves")
     return Valves(routes, {"computed": computed_case, "analytic": analytic_case}, desc,
@@ -459,6 +461,27 @@ def entitlement_stage(cycles: Cycles, *, ctx: Context | None = None) -> Entitlem
         ctx.progress.step(route)
     ctx.end("entitlement")
     return Entitlements(values, cycles)
+
+
+def case_valves(case: Case, *, ctx: Context | None = None) -> dict:
+    """The case's own valve models (its ``structure`` and ``flow`` keys), running the mesh,
+    FEM and flow stages (cached) only when a valve asks for them; for ``reedsim cycle`` and
+    studies that take a case with ``structure = "plate"`` or a computed flow backend."""
+    from reedsim.build import valve_from_case
+
+    ctx = ctx or Context()
+    secs = {v: _valve_section(case, v) for v in VALVE_NAMES}
+    modes = flows = None
+    if any(s.structure == "plate" for s in secs.values()):
+        modes = modes_stage(case, mesh_stage(case, geometry_stage(case, ctx=ctx), ctx=ctx),
+                            ctx=ctx)
+    if any(s.flow.backend != "analytic" for s in secs.values()):
+        flows = flow_stage(case, modes.meshes.geometries if modes else
+                           geometry_stage(case, ctx=ctx), ctx=ctx)
+    return {v: valve_from_case(
+        case, v, structural=modes.valves[v] if modes and s.structure == "plate" else None,
+        flow=flows.valves[v].table if flows and s.flow.backend != "analytic" else None)
+        for v, s in secs.items()}
 
 
 # ---------------------------------------------------------------------------------------

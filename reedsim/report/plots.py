@@ -17,11 +17,17 @@ LAYOUT = "constrained"
 ROUTE_STYLE = {"computed": {"color": "C0", "ls": "-"}, "analytic": {"color": "C1", "ls": "--"}}
 
 
-def _figure(width_in: float, height_in: float, ncols: int = 1, nrows: int = 1):
+def _figure(width_in: float, height_in: float, ncols: int = 1, nrows: int = 1, *,
+            margins: dict | None = None):
+    """A figure and its axes; ``margins`` (subplots_adjust) instead of the constrained layout
+    for the figures drawn on every run (the layout engine costs about half their time)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout=LAYOUT)
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI,
+                 layout=None if margins else LAYOUT)
     axes = fig.subplots(nrows, ncols, squeeze=False)
+    if margins:
+        fig.subplots_adjust(**margins)
     return fig, axes.ravel()
 
 
@@ -40,7 +46,9 @@ def _label(route, result):
 
 def pv_diagram(result) -> bytes:
     """Cylinder pressure against volume, both routes: linear (left) and log-log (right)."""
-    fig, axes = _figure(11.0, 4.2, ncols=2)
+    fig, axes = _figure(11.0, 4.2, ncols=2, margins={"left": 0.06, "right": 0.985,
+                                                     "bottom": 0.12, "top": 0.93,
+                                                     "wspace": 0.2})
     cyc = result.primary
     for ax, log in zip(axes, (False, True), strict=True):
         for route, c in result.cycles.results.items():
@@ -56,8 +64,10 @@ def pv_diagram(result) -> bytes:
 
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.yaxis.set_minor_formatter(NullFormatter())
+            for axis, data in ((ax.xaxis, cyc.volume_m3 * 1e6), (ax.yaxis, cyc.pressure_pa / 1e5)):
+                ticks = _nice_log_ticks(float(np.min(data)), float(np.max(data)))
+                axis.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
+                axis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("cylinder volume [cm³]")
         ax.set_ylabel("cylinder pressure [bar]")
         ax.set_title("p-V diagram" + (" (log-log)" if log else ""))
@@ -66,9 +76,19 @@ def pv_diagram(result) -> bytes:
     return _png(fig)
 
 
+def _nice_log_ticks(lo: float, hi: float) -> list[float]:
+    """1-2-5 ticks covering [lo, hi] (log axes label only decades otherwise)."""
+    out = []
+    for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1):
+        out += [m * 10.0**e for m in (1, 2, 5) if lo <= m * 10.0**e <= hi]
+    return out
+
+
 def lifts(result) -> bytes:
     """Valve lift against crank angle, opening/closing marks, stop height; both routes."""
-    fig, axes = _figure(9.5, 5.6, nrows=2)
+    fig, axes = _figure(10.5, 5.6, nrows=2, margins={"left": 0.07, "right": 0.66,
+                                                      "bottom": 0.1, "top": 0.97,
+                                                      "hspace": 0.22})
     for ax, valve in zip(axes, VALVE_NAMES, strict=True):
         stop = None
         for route, cyc in result.cycles.results.items():
@@ -97,7 +117,8 @@ def lifts(result) -> bytes:
 
 def mass_flow(result) -> bytes:
     """Mass flow through each valve against crank angle (positive forward), both routes."""
-    fig, (ax,) = _figure(7.6, 3.6)
+    fig, (ax,) = _figure(7.6, 3.6, margins={"left": 0.09, "right": 0.98, "bottom": 0.14,
+                                            "top": 0.91})
     for route, cyc in result.cycles.results.items():
         style = ROUTE_STYLE[route]
         for valve, lw in (("suction", 1.3), ("discharge", 0.9)):

@@ -151,3 +151,24 @@ def test_rerun_replaces_the_output_folder(cold_run, coarse_case, work):
                      "--quiet", "--no-figures"]) == 0
     assert (out / "results.json").exists()
     assert not [p for p in Path(work).iterdir() if p.name.startswith(".again.")]
+
+
+def test_case_valves_uses_the_cached_stages(cold_run, coarse_case):
+    """A case asking for plate structure and potential flow gets the computed route's valves
+    (the same cached FEM and flow results)."""
+    from reedsim import pipeline
+    from reedsim.cache import StageCache
+    from reedsim.case import load
+
+    case = load(coarse_case).replace({"suction_valve.structure": "plate",
+                                      "suction_valve.flow.backend": "potential"})
+    ctx = pipeline.Context(cache=StageCache(cold_run.cache))
+    valves = pipeline.case_valves(case, ctx=ctx)
+    assert all(r.cache == "hit" for r in ctx.records)
+    route = cold_run.results["valves"]["suction"]["routes"]["computed"]
+    assert valves["suction"].structure == "plate" and valves["suction"].flow.backend == "potential"
+    # 1e-8: the entry may have been recomputed by the corrupt-cache test (ARPACK tolerance)
+    assert valves["suction"].modes[0].frequency_hz == pytest.approx(
+        route["modes"][0]["frequency_hz"], rel=1e-8)
+    assert valves["discharge"].structure == "beam"
+    assert valves["discharge"].flow.backend == "analytic"

@@ -31,18 +31,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.errors import ReedsimError
+from cfd.errors import FlowConvergenceError, FlowError
 
 logger = logging.getLogger(__name__)
 
 VelocityData = Callable[[np.ndarray], np.ndarray] | None
 
 
-class NavierStokesError(ReedsimError, ValueError):
+class NavierStokesError(FlowError):
     """Invalid input to the Navier-Stokes backend (names the field and what was expected)."""
 
 
-class NavierStokesConvergenceError(ReedsimError, RuntimeError):
+class NavierStokesConvergenceError(FlowConvergenceError):
     """Newton/continuation did not converge (the message says where, e.g. which lift)."""
 
 
@@ -101,10 +101,11 @@ class FlowSolution:
 class NewtonOptions:
     """Tolerances of the nonlinear solve (non-dimensional)."""
 
-    tolerance: float = 1e-10  # on the max-norm of the velocity update and of the residual
+    tolerance: float = 1e-9  # max-norm of the last velocity update (velocity scale 1)
+    step_tolerance: float = 1e-4  # the same on intermediate continuation steps
     max_iterations: int = 12  # per continuation step
-    first_reynolds: float = 25.0  # first continuation step after Stokes
-    growth: float = 3.0  # Re ratio between continuation steps
+    first_reynolds: float = 30.0  # first continuation step after Stokes (capped at the target)
+    growth: float = 3.0  # largest Re ratio between continuation steps
     min_ratio: float = 1.02  # give up when the step ratio falls below this
 
 
@@ -235,11 +236,12 @@ def _lu_solve(A, b):
 # ---------------------------------------------------------------------------------------------
 
 
-def _newton(system: _System, x, viscosity, opts: NewtonOptions):
-    """Return (x, iterations) or (None, iterations) if Newton fails at this viscosity."""
+def _newton(system: _System, x, viscosity, opts: NewtonOptions, tolerance: float):
+    """Damped Newton (backtracking on the residual norm). Returns (x, iterations), or
+    (None, iterations) when the residual cannot be reduced."""
     free = system.free
     r, J = system.residual_and_jacobian(x, viscosity)
-    rnorm = float(np.max(np.abs(r[free])))
+    rnorm = float(np.linalg.norm(r[free]))
     for it in range(1, opts.max_iterations + 1):
         dx = np.zeros_like(x)
         dx[free] = _lu_solve(J[free][:, free], -r[free])
@@ -247,18 +249,16 @@ def _newton(system: _System, x, viscosity, opts: NewtonOptions):
         while True:
             trial = x + step * dx
             r_t, _ = system.residual_and_jacobian(trial, viscosity, jacobian=False)
-            rn_t = float(np.max(np.abs(r_t[free])))
-            if np.isfinite(rn_t) and (rn_t < rnorm or rn_t < opts.tolerance or step < 0.2):
+            rn_t = float(np.linalg.norm(r_t[free]))
+            if np.isfinite(rn_t) and (rn_t < rnorm or rn_t < 1e-14 or step < 0.1):
                 break
             step *= 0.5
-        if not np.isfinite(rn_t) or (step < 0.2 and rn_t > rnorm):
-            logger.debug("Newton: residual grew (%.3e -> %.3e)", rnorm, rn_t)
+        du = step * float(np.max(np.abs(dx[: system.nu])))
+        logger.debug("Newton it %d: |du| %.3e |r| %.3e step %.3g", it, du, rn_t, step)
+        if not np.isfinite(rn_t) or (step < 0.1 and rn_t > rnorm):
             return None, it
         x = trial
-        du = step * float(np.max(np.abs(dx[: system.nu])))
-        logger.debug("Newton it %d: |du| %.3e |r| %.3e step %.2f", it, du, rn_t, step)
-        if du <= opts.tolerance * max(1.0, float(np.max(np.abs(x[: system.nu])))) \
-                and rn_t <= 1e3 * opts.tolerance:
+        if step == 1.0 and du <= tolerance * max(1.0, float(np.max(np.abs(x[: system.nu])))):
             return x, it
         r, J = system.residual_and_jacobian(x, viscosity)
         rnorm = rn_t
@@ -267,8 +267,10 @@ def _newton(system: _System, x, viscosity, opts: NewtonOptions):
 
 def solve(problem: FlowProblem, reynolds_number: float, *, options: NewtonOptions | None = None,
           where: str = "") -> FlowSolution:
-    """Steady solution at ``reynolds_number`` by continuation from Stokes flow.
+    """Steady solution at ``reynolds_number``, starting from Stokes flow.
 
+    Continuation in Re: geometric steps from ``first_reynolds`` (ratio ``growth``, shrunk on
+    failure, regrown on success) with a secant predictor, damped Newton at each step.
     ``where`` is added to the convergence error message (e.g. ``"lift 0.5 mm"``).
     """
     opts = options or NewtonOptions()
@@ -278,30 +280,50 @@ def solve(problem: FlowProblem, reynolds_number: float, *, options: NewtonOption
     t0 = time.perf_counter()
     system = _System(problem)
     x = system.stokes(1.0 / re_target)
-    total, path = 0, []
-    re_now = 0.0
+    total, path, states = 0, [], []
+    re_now, re_first = 0.0, min(opts.first_reynolds, re_target)
     ratio = opts.growth
     while re_now < re_target:
-        re_next = min(re_target, opts.first_reynolds if re_now == 0.0 else re_now * ratio)
-        x_new, its = _newton(system, x, 1.0 / re_next, opts)
+        re_next = min(re_target, re_first if re_now == 0.0 else re_now * ratio)
+        guess = _predict(system, states, x, re_next)
+        tol = opts.tolerance if re_next == re_target else opts.step_tolerance
+        x_new, its = _newton(system, guess, 1.0 / re_next, opts, tol)
         total += its
         if x_new is None:
+            logger.debug("continuation: failed at Re %.4g (from %.4g)", re_next, re_now)
             if re_now == 0.0:
-                opts = NewtonOptions(**{**opts.__dict__, "first_reynolds": re_next / 2.0})
-                if re_next < 1.0:
+                re_first = re_next / opts.growth
+                if re_first < 1.0:
                     _fail(where, re_next, re_now)
-                continue
-            ratio = np.sqrt(ratio)
-            if ratio < opts.min_ratio:
-                _fail(where, re_next, re_now)
+            else:
+                ratio = np.sqrt(ratio)
+                if ratio < opts.min_ratio:
+                    _fail(where, re_next, re_now)
             continue
         x, re_now = x_new, re_next
+        states = [*states[-1:], (re_now, x)]
         path.append(re_now)
         ratio = min(opts.growth, ratio * ratio)
     return FlowSolution(problem=problem, basis_u=system.basis_u, basis_p=system.basis_p,
                         velocity=x[: system.nu], pressure=x[system.nu:],
                         reynolds_number=re_target, newton_iterations=total,
                         continuation=tuple(path), wall_time_s=time.perf_counter() - t0)
+
+
+def _predict(system: _System, states, x, re_next):
+    """Secant predictor in log Re from the last two converged states, if it lowers the
+    residual; otherwise the last state."""
+    if len(states) < 2:
+        return x
+    (re0, x0), (re1, x1) = states
+    t = np.log(re_next / re1) / np.log(re1 / re0)
+    trial = x1 + t * (x1 - x0)
+    free = system.free
+    r_trial, _ = system.residual_and_jacobian(trial, 1.0 / re_next, jacobian=False)
+    r_last, _ = system.residual_and_jacobian(x, 1.0 / re_next, jacobian=False)
+    if np.max(np.abs(r_trial[free])) < np.max(np.abs(r_last[free])):
+        return trial
+    return x
 
 
 def _fail(where, re_next, re_now):

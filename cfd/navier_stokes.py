@@ -1,0 +1,399 @@
+"""Backend "navier_stokes": laminar steady viscous flow through a reed-valve flow section.
+
+The section (``geometry.sections.FlowSection``: a CCW polygon in (x or r, z), z = 0 the seat
+plane, the port passage at z < 0, the reed face at z = lift, edges tagged inlet / outlet / wall /
+seat / reed / symmetry) is meshed with gmsh, made non-dimensional with the port diameter d and
+the port mean velocity U_port, and solved with :mod:`cfd.navier_stokes_solver` at
+Re = U_port d / nu (``docs/interfaces.md``, "Reynolds number").
+
+Set-up (``docs/interfaces.md``, "dp0 in a solver"): developed inflow (plane Poiseuille over the
+port width d_2D = d/2 for the planar section, Hagen-Poiseuille for the round port), no slip on
+walls, seat and reed, symmetry line / axis, do-nothing outlet. Then
+
+    dp0 = p_mean(seat plane) + rho U_port^2 / 2 - p_d,
+
+with p_mean(seat plane) the section-mean pressure of the developed part of the passage
+(z <= -1 d) extrapolated to z = 0 along the developed gradient (12 mu U / d_2D^2 planar,
+32 mu U / d^2 round) and p_d the mean pressure on the outlet. A_ef = mdot / sqrt(2 rho dp0),
+A_fe = F / dp0, F = integral of (p - p_d) over the reed face toward the port; planar values per
+unit depth are scaled by the 2D -> 3D rule (times pi d / 2), axisymmetric ones are 3D already.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cfd import navier_stokes_solver as core
+from cfd.navier_stokes_mesh import Refinement, mesh_polygon
+from cfd.navier_stokes_solver import (
+    FlowProblem,
+    FlowSolution,
+    NavierStokesConvergenceError,
+    NavierStokesError,
+    NewtonOptions,
+)
+from cfd.registry import SectionFlow, port_area_3d, register_backend
+
+logger = logging.getLogger(__name__)
+
+BACKEND = "navier_stokes"
+#: default Reynolds-number cap (the case default, ``[<valve>.flow] reynolds_number``)
+DEFAULT_REYNOLDS_NUMBER = 500.0
+#: accepted range: below, inertia-free Stokes flow (use a small Re anyway); above, steady
+#: laminar 2D solutions stop being credible for jets through reed gaps (docs/cfd.md)
+REYNOLDS_RANGE = (1e-3, 2000.0)
+#: developed part of the port passage starts this many port diameters upstream of the seat
+DEVELOPED_FROM_SEAT = 1.0
+WALL_TAGS = ("wall", "seat", "reed")
+SYMMETRY_TAGS = ("symmetry", "axis")
+
+
+@dataclass(frozen=True)
+class MeshSettings:
+    """Element sizes as fractions of the port diameter d (or of the lift in the gap).
+
+    ``resolution`` divides every size (2 halves them all), for convergence studies.
+    """
+
+    resolution: float = 1.0
+    background: float = 0.12  # far field, in d
+    passage: float = 0.06  # near port-passage walls and the seat plane, in d
+    gap_cells: float = 5.0  # elements across the gap, h / size
+    corner_factor: float = 0.35  # size at sharp corners relative to the gap size
+    max_gap_size: float = 0.04  # gap size cap at large lift, in d
+
+    def scaled(self, factor: float) -> MeshSettings:
+        return MeshSettings(**{**self.__dict__, "resolution": self.resolution * factor})
+
+
+@dataclass(frozen=True)
+class NavierStokesResult:
+    """Result of one Navier-Stokes solve at one lift (3D SI areas, laminar at Re)."""
+
+    kind: str
+    lift_m: float
+    port_diameter_m: float
+    reynolds_number: float
+    effective_flow_area_m2: float
+    effective_force_area_m2: float
+    force_area_momentum_m2: float  # A_fe from the momentum balance over the domain
+    force_area_total_m2: float  # A_fe from pressure + shear over every reed-tagged edge
+    dp0_nondim: float  # dp0 / (rho U_port^2)
+    seat_pressure_nondim: float
+    outlet_pressure_nondim: float
+    n_unknowns: int
+    n_triangles: int
+    newton_iterations: int
+    wall_time_s: float
+    solution: FlowSolution | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def port_area_m2(self) -> float:
+        return math.pi * self.port_diameter_m**2 / 4.0
+
+    @property
+    def cd_port(self) -> float:
+        return self.effective_flow_area_m2 / self.port_area_m2
+
+    @property
+    def cf(self) -> float:
+        return self.effective_force_area_m2 / self.port_area_m2
+
+
+# ---------------------------------------------------------------------------------------------
+# section handling
+# ---------------------------------------------------------------------------------------------
+
+
+def port_diameter_m(section) -> float:
+    """3D port diameter d of a flow section (planar sections store d_2D = d / 2)."""
+    d = getattr(section, "port_diameter_m", None)
+    if d is not None and math.isfinite(d) and d > 0.0:
+        return float(d)
+    width = float(section.port_width_m)
+    return 2.0 * width if section.kind == "planar" else width
+
+
+def check_inputs(section, reynolds_number: float) -> None:
+    """Raise :class:`NavierStokesError` for inputs the backend does not solve."""
+    if section.kind not in ("planar", "axisymmetric"):
+        raise NavierStokesError(
+            f"section kind must be 'planar' or 'axisymmetric', got {section.kind!r}")
+    lift = float(section.lift_m)
+    if not (np.isfinite(lift) and lift > 0.0):
+        raise NavierStokesError(
+            f"lift_m must be > 0 for a Navier-Stokes solve, got {lift!r} (lift 0 is the flow "
+            "table's defined limit, A_ef = 0 and A_fe = A_port + kappa A_land, not a solve)")
+    lo, hi = REYNOLDS_RANGE
+    re = float(reynolds_number)
+    if not (np.isfinite(re) and lo <= re <= hi):
+        raise NavierStokesError(
+            f"[<valve>.flow] reynolds_number = {reynolds_number!r} is out of range "
+            f"[{lo:g}, {hi:g}] for the laminar Navier-Stokes backend")
+    tags = set(section.edge_tags)
+    for needed in ("inlet", "outlet", "reed"):
+        if needed not in tags:
+            raise NavierStokesError(f"flow section has no '{needed}' edge (tags: {sorted(tags)})")
+    unknown = tags - {"inlet", "outlet", *WALL_TAGS, *SYMMETRY_TAGS}
+    if unknown:
+        raise NavierStokesError(f"flow section has unknown edge tags {sorted(unknown)}")
+
+
+def _refinements(section, v, h, settings: MeshSettings):
+    """Gap size over the seat land (the narrow gap) and at the sharp edges; twice that along
+    the reed face (the turning flow over the port); a passage size on the port walls."""
+    r = settings.resolution
+    gap = min(h / settings.gap_cells, settings.max_gap_size) / r
+    tags = list(section.edge_tags)
+    seat = tuple(i for i, t in enumerate(tags) if t == "seat")
+    reed = tuple(i for i, t in enumerate(tags) if t == "reed")
+    passage = tuple(i for i, t in enumerate(tags) if t in ("wall", "inlet"))
+    corners = tuple(int(c) for c in getattr(section, "sharp_corners", ()) or ())
+    out = [
+        Refinement(size=2.0 * gap, radius=h, edges=reed, growth=0.25),
+        Refinement(size=settings.passage / r, radius=0.0, edges=passage, growth=0.3),
+    ]
+    if seat:
+        out.append(Refinement(size=gap, radius=1.2 * h, edges=seat, growth=0.25))
+    if corners:
+        out.append(Refinement(size=settings.corner_factor * gap, radius=0.5 * gap,
+                              vertices=corners, growth=0.25))
+    return out
+
+
+def mesh_section(section, settings: MeshSettings | None = None):
+    """Non-dimensional mesh (lengths in port diameters) of a flow section."""
+    settings = settings or MeshSettings()
+    d = port_diameter_m(section)
+    v = np.asarray(section.vertices_m, dtype=float) / d
+    h = float(section.lift_m) / d
+    return mesh_polygon(v, list(section.edge_tags), size=settings.background / settings.resolution,
+                        refinements=_refinements(section, v, h, settings),
+                        name=f"{section.kind} flow section at lift {section.lift_m * 1e3:.4g} mm")
+
+
+def _inlet_geometry(mesh, axisymmetric):
+    """Half width a (nondim) and z of the inlet edge."""
+    f = mesh.boundaries["inlet"]
+    pts = mesh.p[:, mesh.facets[:, f].ravel()]
+    if np.ptp(pts[1]) > 1e-9:
+        raise NavierStokesError("the inlet edge must be horizontal (z = const, across the port)")
+    if abs(pts[0].min()) > 1e-9:
+        raise NavierStokesError("the inlet edge must start on the symmetry line / axis (x = 0)")
+    return float(pts[0].max()), float(pts[1].min())
+
+
+def _problem(mesh, axisymmetric):
+    a, _ = _inlet_geometry(mesh, axisymmetric)
+    peak = 2.0 if axisymmetric else 1.5  # developed profile with mean velocity 1
+
+    def inflow(x):
+        return np.vstack([np.zeros_like(x[0]), peak * (1.0 - (x[0] / a) ** 2)])
+
+    tags = set(mesh.boundaries)
+    bc = {"inlet": inflow, **{t: None for t in WALL_TAGS if t in tags}}
+    sym = tuple(t for t in SYMMETRY_TAGS if t in tags)
+    return FlowProblem(mesh, axisymmetric=axisymmetric, velocity_bc=bc, symmetry=sym)
+
+
+# ---------------------------------------------------------------------------------------------
+# post-processing (non-dimensional)
+# ---------------------------------------------------------------------------------------------
+
+
+def seat_plane_pressure(sol: FlowSolution, *, reynolds_number: float) -> float:
+    """Section-mean pressure of the developed passage flow extrapolated to z = 0."""
+    mesh = sol.problem.mesh
+    axi = sol.problem.axisymmetric
+    a, z_in = _inlet_geometry(mesh, axi)
+    z_top = -DEVELOPED_FROM_SEAT
+    if z_in > z_top - 0.5:
+        raise NavierStokesError(
+            f"port passage too short: {-z_in:.3g} d, needs at least {-z_top + 0.5:.3g} d "
+            "(INTERFACES: at least 3 port diameters)")
+    gradient = (32.0 if axi else 12.0 / 0.25) / reynolds_number  # -dp/dz, d_2D = d / 2
+    xg, wg = np.polynomial.legendre.leggauss(8)
+    x = 0.5 * a * (xg + 1.0)
+    w = 0.5 * a * wg * (x if axi else 1.0)
+    zs = np.linspace(z_in + 0.05, z_top, 9)
+    X, Z = np.meshgrid(x, zs)
+    p = sol.pressure_at(np.vstack([X.ravel(), Z.ravel()])).reshape(X.shape)
+    return float(np.mean((p + gradient * Z) @ w / w.sum()))
+
+
+def _facet_basis(sol, tags, element="u"):
+    from skfem import FacetBasis
+
+    mesh = sol.problem.mesh
+    facets = np.concatenate([mesh.boundaries[t] for t in tags if t in mesh.boundaries])
+    base = sol.basis_u if element == "u" else sol.basis_p
+    return FacetBasis(mesh, base.elem, facets=facets, intorder=5)
+
+
+def outlet_pressure(sol: FlowSolution) -> float:
+    """Mean pressure on the outlet (length- or area-weighted)."""
+    from skfem import Functional
+
+    fb = _facet_basis(sol, ("outlet",), "p")
+    weight = (lambda w: w.x[0]) if sol.problem.axisymmetric else (lambda w: 1.0 + 0.0 * w.x[0])
+    num = Functional(lambda w: w["p"] * weight(w)).assemble(fb, p=fb.interpolate(sol.pressure))
+    den = Functional(lambda w: weight(w)).assemble(fb)
+    return float(num / den)
+
+
+def _traction_z(sol, tags, p_ref, *, face_only=False, pressure_only=False, flux=False):
+    """Integral over ``tags`` of the z-component of the force the fluid exerts on the boundary,
+    (p - p_ref) n_z - nu (grad u n)_z, optionally only where n_z > 0.5 (the face toward the
+    port) and optionally minus the momentum flux u_z (u . n). Per radian for axisymmetric."""
+    from skfem import Functional
+
+    fbu = _facet_basis(sol, tags, "u")
+    fbp = fbu.with_element(sol.basis_p.elem)
+    nu = 1.0 / sol.reynolds_number
+    axi = sol.problem.axisymmetric
+
+    def form(w):
+        n = w.n
+        u, p = w["u"], w["p"]
+        t = (p - p_ref) * n[1]
+        if not pressure_only:
+            t = t - nu * (u.grad[1, 0] * n[0] + u.grad[1, 1] * n[1])
+        if flux:
+            t = t + u[1] * (u[0] * n[0] + u[1] * n[1])
+        if face_only:
+            t = t * (n[1] > 0.5)
+        return t * (w.x[0] if axi else 1.0)
+
+    return float(Functional(form).assemble(fbu, u=fbu.interpolate(sol.velocity),
+                                           p=fbp.interpolate(sol.pressure)))
+
+
+def reed_forces(sol: FlowSolution, p_ref: float) -> dict[str, float]:
+    """Non-dimensional reed forces (per unit depth of the half section or per radian).
+
+    ``face``: pressure over the reed face toward the port (the table's definition);
+    ``total``: pressure + shear over every reed edge; ``momentum``: the same from the momentum
+    balance over all the other boundaries."""
+    tags = set(sol.problem.mesh.boundaries)
+    others = [t for t in tags if t != "reed"]
+    return {
+        "face": _traction_z(sol, ("reed",), p_ref, face_only=True, pressure_only=True),
+        "total": _traction_z(sol, ("reed",), p_ref),
+        "momentum": -_traction_z(sol, others, p_ref, flux=True),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# entry point
+# ---------------------------------------------------------------------------------------------
+
+
+def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
+                  mesh: MeshSettings | None = None, options: NewtonOptions | None = None,
+                  keep_solution: bool = False) -> NavierStokesResult:
+    """Laminar steady flow through ``section`` at ``reynolds_number``; 3D areas in m^2."""
+    check_inputs(section, reynolds_number)
+    axi = section.kind == "axisymmetric"
+    d = port_diameter_m(section)
+    pmesh = mesh_section(section, mesh)
+    where = f"lift {section.lift_m * 1e3:.4g} mm ({section.kind}, Re {reynolds_number:g})"
+    try:
+        sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number), options=options,
+                         where=where)
+    except NavierStokesConvergenceError:
+        raise
+    p_seat = seat_plane_pressure(sol, reynolds_number=float(reynolds_number))
+    p_d = outlet_pressure(sol)
+    dp0 = p_seat + 0.5 - p_d
+    if not dp0 > 0.0:
+        raise NavierStokesConvergenceError(
+            f"non-physical solution at {where}: dp0 / (rho U^2) = {dp0:.3g} <= 0")
+    forces = reed_forces(sol, p_d)
+    a_port = math.pi * d**2 / 4.0
+    # 3D force area per unit nondim force: planar 2 halves x pi d / 2 depth; axi 2 pi rad
+    scale = (2.0 * math.pi / 2.0 if not axi else 2.0 * math.pi) * d**2 / dp0
+    return NavierStokesResult(
+        kind=section.kind, lift_m=float(section.lift_m), port_diameter_m=d,
+        reynolds_number=float(reynolds_number),
+        effective_flow_area_m2=a_port / math.sqrt(2.0 * dp0),
+        effective_force_area_m2=forces["face"] * scale,
+        force_area_momentum_m2=forces["momentum"] * scale,
+        force_area_total_m2=forces["total"] * scale,
+        dp0_nondim=dp0, seat_pressure_nondim=p_seat, outlet_pressure_nondim=p_d,
+        n_unknowns=sol.n_unknowns, n_triangles=pmesh.n_triangles,
+        newton_iterations=sol.newton_iterations, wall_time_s=sol.wall_time_s,
+        solution=sol if keep_solution else None)
+
+
+# ---------------------------------------------------------------------------------------------
+# the registered backend (cfd.registry contract)
+# ---------------------------------------------------------------------------------------------
+
+
+def zero_lift_force_area(kind: str, port_diameter_m: float, seat_land_width_m: float) -> float:
+    """Viscous limit A_fe(0) = A_port + kappa A_land (``docs/interfaces.md``, "Lift 0"): the
+    lubrication pressure over the land falls linearly (planar, kappa = 1/2, land area by the
+    2D -> 3D rule pi d s) or logarithmically (radial, kappa = 1/(2 ln(Ro/Ri)) -
+    Ri^2/(Ro^2 - Ri^2), land area pi (Ro^2 - Ri^2))."""
+    d, s = float(port_diameter_m), float(seat_land_width_m)
+    a_port = port_area_3d(d)
+    if s <= 0.0:
+        return a_port
+    if kind == "planar":
+        return a_port + 0.5 * math.pi * d * s
+    ri, ro = d / 2.0, d / 2.0 + s
+    kappa = 1.0 / (2.0 * math.log(ro / ri)) - ri**2 / (ro**2 - ri**2)
+    return a_port + kappa * math.pi * (ro**2 - ri**2)
+
+
+def _fields(section, result: NavierStokesResult):
+    """meshio mesh of the field: SI coordinates, velocity / U_port, (p - p_d) / (rho U^2)."""
+    import meshio
+
+    sol = result.solution
+    mesh = sol.problem.mesh
+    d = result.port_diameter_m
+    bu = sol.basis_u
+    vel = np.zeros((mesh.p.shape[1], 3))
+    vel[:, 0] = sol.velocity[bu.nodal_dofs[0]]
+    vel[:, 1] = sol.velocity[bu.nodal_dofs[1]]
+    pts = np.zeros((mesh.p.shape[1], 3))
+    pts[:, :2] = mesh.p.T * d
+    return meshio.Mesh(pts, [("triangle", mesh.t.T.copy())], point_data={
+        "velocity_over_u_port": vel,
+        "pressure_over_rho_u_port2": sol.pressure[: mesh.p.shape[1]]
+        - result.outlet_pressure_nondim})
+
+
+def solve_backend(section, *, reynolds_number: float | None = None,
+                  mesh_resolution: float = 1.0, newton: NewtonOptions | None = None,
+                  fields: bool = True) -> SectionFlow:
+    """``cfd.registry`` entry: one section, one lift. Planar values per unit depth of the full
+    two-sided section, axisymmetric values in 3D (the table applies the 2D -> 3D rule)."""
+    re = DEFAULT_REYNOLDS_NUMBER if reynolds_number is None else float(reynolds_number)
+    res = solve_section(section, reynolds_number=re, mesh=MeshSettings(resolution=mesh_resolution),
+                        options=newton, keep_solution=True)
+    per_depth = 2.0 / (math.pi * res.port_diameter_m)  # inverse of the 2D -> 3D rule
+    k = per_depth if section.kind == "planar" else 1.0
+    info = {
+        "reynolds_number": re, "laminar": True, "n_unknowns": res.n_unknowns,
+        "n_triangles": res.n_triangles, "newton_iterations": res.newton_iterations,
+        "wall_time_s": res.wall_time_s, "dp0_over_rho_u2": res.dp0_nondim,
+        "cd_port": res.cd_port, "cf": res.cf,
+        "effective_force_area_momentum": res.force_area_momentum_m2 * k,
+        "mesh_resolution": float(mesh_resolution),
+    }
+    return SectionFlow(effective_flow_area=res.effective_flow_area_m2 * k,
+                       effective_force_area=res.effective_force_area_m2 * k,
+                       reynolds_number=re, fields=_fields(section, res) if fields else None,
+                       info=info)
+
+
+register_backend(BACKEND, solve_backend, sections=("planar", "axisymmetric"), viscous=True,
+                 zero_lift_force_area=zero_lift_force_area,
+                 description="laminar steady Navier-Stokes (scikit-fem Taylor-Hood P2/P1, "
+                             "Newton with continuation in Re), labelled with its Re")

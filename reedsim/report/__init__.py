@@ -111,11 +111,17 @@ def _render_valve(result, valve: str) -> dict:
 
     out = {"mesh": render_mesh(result.meshes.valves[valve], title=valve),
            "modes": render_modes(result.modes.valves[valve], title=valve)}
-    fields = result.flows.valves[valve].fields
-    if fields:
-        picks = sorted({0, len(fields) // 2, len(fields) - 1})
-        out["fields"] = [(fields[i][0], render_field(fields[i][1],
-                                                     title=f"{valve}, lift "
-                                                     f"{fields[i][0] * 1e3:.2f} mm"))
-                         for i in picks]
+    flow = result.flows.valves[valve]
+    if flow.fields:
+        half = 0.5 * float(result.geometries.valves[valve].width_m)
+        if flow.table.section == "planar":
+            half -= 0.25 * flow.table.port_diameter_m        # W_2D = W - d / 2
+        picks = sorted({0, len(flow.fields) // 2, len(flow.fields) - 1})
+        out["fields"] = []
+        for i in picks:
+            lift, mesh = flow.fields[i]
+            focus = (0.0, 1.7 * half, -0.9 * half, lift + 0.9 * half)
+            out["fields"].append((lift, render_field(
+                mesh, title=f"{valve}, {flow.table.backend}, lift {lift * 1e3:.2f} mm",
+                focus=focus)))
     return out

@@ -17,7 +17,7 @@ import numpy as np
 from geometry.errors import ReedsimError
 
 #: format number of the renders (bump to invalidate cached renders)
-RENDER_FORMAT = 2
+RENDER_FORMAT = 3
 MODE_COUNT = 4
 #: off-axis view direction (from the focal point toward the camera)
 VIEW_DIRECTION = np.array([0.9, -1.5, 1.25])
@@ -131,24 +131,39 @@ def render_modes(model, *, title: str, count: int = MODE_COUNT,
     return _screenshot(p, f"the {title} modes")
 
 
-def render_field(mesh, *, title: str, window_size=(700, 420)) -> bytes:
-    """A 2D flow field (meshio mesh): speed or the first point array, top view, tilted."""
-    pv = _pyvista()
-    grid = pv.from_meshio(mesh)
+def _field_scalars(grid) -> str | None:
+    """A speed-like point array: a scalar named *speed*, else the magnitude of a vector."""
     names = list(grid.point_data)
-    scalars = None
+    for name in names:
+        if "speed" in name and np.asarray(grid.point_data[name]).ndim == 1:
+            return name
     for name in names:
         arr = np.asarray(grid.point_data[name])
         if arr.ndim == 2 and arr.shape[1] in (2, 3):
-            grid.point_data["speed"] = np.linalg.norm(arr, axis=1)
-            scalars = "speed"
-            break
-    if scalars is None and names:
-        scalars = names[0]
+            grid.point_data[f"|{name}|"] = np.linalg.norm(arr, axis=1)
+            return f"|{name}|"
+    return names[0] if names else None
+
+
+def render_field(mesh, *, title: str, focus=None, window_size=(520, 400)) -> bytes:
+    """A 2D flow field (meshio mesh, section coordinates) seen square-on, parallel projection,
+    coloured by speed; ``focus = (x0, x1, y0, y1)`` [m] frames the gap (else the whole field)."""
+    pv = _pyvista()
+    grid = pv.from_meshio(mesh)
+    scalars = _field_scalars(grid)
     p = pv.Plotter(off_screen=True, window_size=list(window_size))
     p.set_background("white")
-    p.add_mesh(grid, scalars=scalars, cmap="viridis", show_scalar_bar=scalars is not None)
-    p.add_text(title, font_size=9, color="black")
-    p.view_xy()
-    p.camera.elevation = -20.0
+    p.add_mesh(grid, scalars=scalars, cmap="viridis", show_scalar_bar=scalars is not None,
+               scalar_bar_args={"title": scalars or "", "vertical": True, "position_x": 0.86,
+                                "position_y": 0.1, "height": 0.75, "width": 0.07,
+                                "color": "black", "title_font_size": 12,
+                                "label_font_size": 11})
+    p.add_text(title, font_size=8, color="black")
+    x0, x1, y0, y1 = focus if focus is not None else grid.bounds[:4]
+    x1 += 0.3 * (x1 - x0)                     # room on the right for the colour bar
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    p.enable_parallel_projection()
+    p.camera_position = [(cx, cy, 10.0 * max(x1 - x0, y1 - y0)), (cx, cy, 0.0), (0, 1, 0)]
+    aspect = window_size[0] / window_size[1]
+    p.camera.parallel_scale = 0.5 * max(y1 - y0, (x1 - x0) / aspect) * 1.05
     return _screenshot(p, title)

@@ -50,7 +50,7 @@ PRIMARY_ROUTE = "computed"
 #: flow backend of the computed route when the case says "analytic"
 DEFAULT_COMPUTED_BACKEND = "potential"
 #: bumped when a stage's result format changes (invalidates that stage's cache entries)
-STAGE_FORMATS = {"geometry": 1, "mesh": 1, "modes": 1, "flow": 1}
+STAGE_FORMATS = {"geometry": 1, "mesh": 1, "modes": 1, "flow": 2}
 #: names of the stages, in order, as shown by the progress bar and the provenance
 STAGES = ("geometry", "mesh", "modes", "flow", "valves", "cycle", "entitlement", "report")
 OUTPUT_MARKER = ".reedsim-run"
@@ -304,22 +304,16 @@ def computed_backend(case: Case, valve: str) -> str:
 
 
 def _flow_settings(case: Case, valve: str, geometry) -> dict:
-    from cfd import get_backend
+    """What a flow table is computed from (its cache key): case fields and the reed width.
 
+    The Reynolds number is part of the key for every backend (inviscid ones ignore it); the
+    backend registry is consulted only when a table is computed, so a cached run does not
+    import the solvers."""
     sec = _valve_section(case, valve)
-    backend = computed_backend(case, valve)
-    record = get_backend(backend)
-    section, notes = sec.flow.section, []
-    if section not in record.sections:
-        section = record.sections[0]
-        notes.append(f"the {backend} backend solves {section} sections only; the case asks "
-                     f"for {sec.flow.section}, so the table uses the {section} section and "
-                     "the 2D -> 3D rule")
-    return {"backend": backend, "section": section, "notes": tuple(notes),
+    return {"backend": computed_backend(case, valve), "section": sec.flow.section,
             "port_diameter_m": sec.port.diameter_m, "reed_width_m": float(geometry.width_m),
             "seat_land_width_m": sec.port.seat_land_width_m, "stop_lift_m": sec.stop_lift_m,
-            "lift_count": sec.flow.lifts,
-            "reynolds_number": sec.flow.reynolds_number if record.viscous else None}
+            "lift_count": sec.flow.lifts, "reynolds_number": sec.flow.reynolds_number}
 
 
 def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None) -> Flows:
@@ -332,8 +326,7 @@ def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
         s = settings[valve]
         # keyed by what the flow solve reads (port, reed width, land, stop, backend options),
         # not by the whole geometry: a longer or thicker reed reuses its flow table
-        keys[valve] = stage_key("flow", settings={k: v for k, v in s.items() if k != "notes"},
-                                format=STAGE_FORMATS["flow"])
+        keys[valve] = stage_key("flow", settings=s, format=STAGE_FORMATS["flow"])
         valves[valve] = ctx.cached("flow", valve, keys[valve],
                                    lambda v=valve, s=s: _solve_flow(v, s, ctx), FlowResult)
         if ctx._item_states.get(valve) == "hit":
@@ -344,8 +337,15 @@ def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
 
 
 def _solve_flow(valve: str, s: dict, ctx: Context) -> FlowResult:
-    from cfd import flow_table
+    from cfd import flow_table, get_backend
 
+    record = get_backend(s["backend"])
+    section, notes = s["section"], []
+    if section not in record.sections:
+        section = record.sections[0]
+        notes.append(f"the {s['backend']} backend solves {section} sections only; the case "
+                     f"asks for {s['section']}, so the table uses the {section} section and "
+                     "the 2D -> 3D rule")
     fields = []
 
     def on_lift(lift_m, result):
@@ -355,10 +355,11 @@ def _solve_flow(valve: str, s: dict, ctx: Context) -> FlowResult:
 
     table = flow_table(s["backend"], port_diameter_m=s["port_diameter_m"],
                        reed_width_m=s["reed_width_m"], seat_land_width_m=s["seat_land_width_m"],
-                       section=s["section"], reynolds_number=s["reynolds_number"],
+                       section=section,
+                       reynolds_number=s["reynolds_number"] if record.viscous else None,
                        stop_lift_m=s["stop_lift_m"], lift_count=s["lift_count"],
                        fields_callback=on_lift)
-    return FlowResult(table, tuple(fields), s["notes"] + tuple(table.notes))
+    return FlowResult(table, tuple(fields), tuple(notes) + tuple(table.notes))
 
 
 # ---------------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -20,6 +21,7 @@ VERSION_PACKAGES = ("numpy", "scipy", "numba", "CoolProp", "scikit-fem", "gmsh",
                     "matplotlib", "pyvista", "vtk")
 
 
+@functools.cache
 def versions() -> dict:
     """Versions of Python, reedsim and the libraries behind the numbers and figures."""
     from importlib import metadata
@@ -64,7 +66,7 @@ def results_dict(result, *, records, total_seconds: float, figures: bool, files)
         "provenance": {
             "case": case.source,
             "case_hash": case.hash(),
-            "versions": versions(),
+            "versions": dict(versions()),
             "stages": [r.to_dict() for r in records],
             "cache_dir": result.cache_dir,
             "cache_enabled": result.cache_dir is not None,

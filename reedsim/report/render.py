@@ -17,7 +17,7 @@ import numpy as np
 from geometry.errors import ReedsimError
 
 #: format number of the renders (bump to invalidate cached renders)
-RENDER_FORMAT = 3
+RENDER_FORMAT = 4
 MODE_COUNT = 4
 #: off-axis view direction (from the focal point toward the camera)
 VIEW_DIRECTION = np.array([0.9, -1.5, 1.25])

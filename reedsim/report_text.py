@@ -77,5 +77,6 @@ def cycle_summary_text(s: dict) -> str:
                                 ("instantaneous_opening", "instantaneous opening")):
                 d = ent[f"{valve}_{kind}_delta_eer_btu_per_wh"]
                 pc = ent[f"{valve}_{kind}_delta_eer_percent"]
-                lines.append(f"  {valve + ' ' + label:<30}{_fmt(d, digits=4):>9}  {_fmt(pc, digits=2):>7}")
+                name = f"{valve} {label}"
+                lines.append(f"  {name:<30}{_fmt(d, digits=4):>9}  {_fmt(pc, digits=2):>7}")
     return "\n".join(lines) + "\n"

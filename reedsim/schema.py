@@ -278,7 +278,8 @@ def _markdown() -> str:
         if generic in seen:
             continue
         seen.add(generic)
-        lines += [f"## `[{generic}]`", "", "| key | type | default | meaning |", "|---|---|---|---|"]
+        lines += [f"## `[{generic}]`", "", "| key | type | default | meaning |",
+                  "|---|---|---|---|"]
         for k in keys:
             if k.default is REQUIRED:
                 default = "optional" if k.optional else "required"

@@ -424,7 +424,8 @@ D5, D6, D7 = 701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29
 @njit(cache=True)
 def dense(rc, s, out):
     for i in range(out.size):
-        out[i] = rc[0, i] + s * (rc[1, i] + (1 - s) * (rc[2, i] + s * (rc[3, i] + (1 - s) * rc[4, i])))
+        inner = rc[2, i] + s * (rc[3, i] + (1 - s) * rc[4, i])
+        out[i] = rc[0, i] + s * (rc[1, i] + (1 - s) * inner)
 
 
 @njit(cache=True)
@@ -460,7 +461,8 @@ def apply_event(kind, k, t, y, flags, vp, modes, ev, nev, aux):
         if nev < ev.shape[0]:
             ev[nev, 0] = t
             ev[nev, 1] = k
-            ev[nev, 2] = 1 + kind if not rest else 3 + kind  # 1 seat, 2 stop, 3 rest seat, 4 rest stop
+            # 1 seat, 2 stop, 3 rest on the seat, 4 rest on the stop
+            ev[nev, 2] = 1 + kind if not rest else 3 + kind
             ev[nev, 3] = speed
         return nev + 1
     if st == SEAT or st == STOP:
@@ -521,16 +523,20 @@ def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, f
         # stages
         for i in range(ny):
             yt[i] = y[i] + h * A21 * k1[i]
-        evaluate(t + C2 * h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k2, aux1)
+        evaluate(t + C2 * h, yt, flags,
+                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k2, aux1)
         for i in range(ny):
             yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        evaluate(t + C3 * h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k3, aux1)
+        evaluate(t + C3 * h, yt, flags,
+                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k3, aux1)
         for i in range(ny):
             yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        evaluate(t + C4 * h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k4, aux1)
+        evaluate(t + C4 * h, yt, flags,
+                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k4, aux1)
         for i in range(ny):
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        evaluate(t + C5 * h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k5, aux1)
+        evaluate(t + C5 * h, yt, flags,
+                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k5, aux1)
         for i in range(ny):
             yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
         evaluate(t + h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k6, aux1)
@@ -561,7 +567,8 @@ def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, f
             rc[1, i] = y1[i] - y[i]
             rc[2, i] = h * k1[i] - rc[1, i]
             rc[3, i] = rc[1, i] - h * k7[i] - rc[2, i]
-            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i]
+                        + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
         # events on the accepted step
         event_values(flags, aux1, vp, g1)
         s_ev = 2.0
@@ -604,7 +611,8 @@ def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, f
                 break
             s = (t_out - t) / h
             dense(rc, s, yd)
-            evaluate(t_out, yd, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt, aux)
+            evaluate(t_out, yd, flags,
+                     geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt, aux)
             samples[next_out, 0] = t_out
             for c in range(N_AUX):
                 samples[next_out, 1 + c] = aux[c]
@@ -634,5 +642,6 @@ def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, f
                 if g0[j] <= 0.0:
                     g0[j] = 0.0  # just switched: wait for the function to become positive
             h = max(h * s_ev, 1e-9 * period)
-    counters = np.array([n_steps, n_rhs, n_reject, nev, next_out, 1.0 if t >= t_end - 1e-12 * period else 0.0])
+    counters = np.array([n_steps, n_rhs, n_reject, nev, next_out,
+                        1.0 if t >= t_end - 1e-12 * period else 0.0])
     return y, flags, samples, ev[:min(nev, ev.shape[0])], counters

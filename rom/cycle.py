@@ -11,7 +11,6 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 
 import numpy as np
 
@@ -248,7 +247,7 @@ def _arrays(inp: CycleInputs) -> _Arrays:
     atol = np.zeros(ny)
     atol[0] = rtol * m_typ
     atol[1] = rtol * m_typ * abs(h_s)
-    for k, (v, o) in enumerate(zip(valves, (os_, od), strict=True)):
+    for v, o in zip(valves, (os_, od), strict=True):
         x_ref = (v.stop_lift_m or 0.2 * v.port_diameter_m)
         for i, m in enumerate(v.modes):
             atol[o + i] = rtol * x_ref / m.phi_port
@@ -289,10 +288,10 @@ def _initial_state(inp: CycleInputs, arr: _Arrays):
                                           _discharge_enthalpy_guess(inp))
         y[op + 3 * k] = rho_p * plen.volume_m3
         y[op + 3 * k + 1] = y[op + 3 * k] * u_p
-        y[op + 3 * k + 2] = rating.inlet_density_kg_m3 * inp.kinematics.swept_volume_m3 * inp.speed_hz
+        kin = inp.kinematics
+        y[op + 3 * k + 2] = rating.inlet_density_kg_m3 * kin.swept_volume_m3 * inp.speed_hz
     flags = np.zeros(2, dtype=np.float64)
-    for k, (x, v) in enumerate(((inp.suction_prescribed_lift_m, inp.suction),
-                                (inp.discharge_prescribed_lift_m, inp.discharge))):
+    for k, x in enumerate((inp.suction_prescribed_lift_m, inp.discharge_prescribed_lift_m)):
         if inp.ideal_valves:
             flags[k] = K.IDEAL_CLOSED
         elif x is not None:

@@ -5,7 +5,8 @@ Piston displacement from TDC, crank radius ``r``, rod ``l``, ``lam = r / l``:
 
     s(theta) = r (1 - cos theta) + l (1 - sqrt(1 - lam^2 sin^2 theta))
 
-and ``V = V_c + A_p s``. ``ds/dtheta = r sin theta (1 + lam cos theta / sqrt(1 - lam^2 sin^2 theta))``.
+and ``V = V_c + A_p s``;
+``ds/dtheta = r sin theta (1 + lam cos theta / sqrt(1 - lam^2 sin^2 theta))``.
 """
 
 from __future__ import annotations

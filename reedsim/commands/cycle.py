@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import sys
 
-from reedsim.commands._common import (add_case_argument, load_case, output_dir, print_json,
-                                      write_atomic)
+from reedsim.commands._common import (
+    add_case_argument,
+    load_case,
+    output_dir,
+    print_json,
+    write_atomic,
+)
 from reedsim.report_text import cycle_summary_text, cycle_traces_csv
 
 NAME = "cycle"
@@ -18,6 +23,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", metavar="DIR", help="also write crank-angle traces (CSV)")
     parser.add_argument("--no-entitlement", action="store_true",
                         help="skip the four prescribed-lift reruns")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="recompute FEM and flow stages (structure = 'plate', computed flow)")
+    parser.add_argument("--cache", metavar="DIR", help="stage cache folder (default: per user)")
 
 
 def run(args) -> int:
@@ -26,7 +34,7 @@ def run(args) -> int:
 
     case = load_case(args)
     out = output_dir(args.out)
-    result = simulate(build.cycle_inputs(case))
+    result = simulate(build.cycle_inputs(case, **_stage_valves(case, args)))
     ent = None if args.no_entitlement else entitlement(result)
     summary = result.summary()
     summary["entitlement"] = ent.flat() if ent else None
@@ -39,3 +47,17 @@ def run(args) -> int:
     else:
         sys.stdout.write(cycle_summary_text(summary))
     return 0
+
+
+def _stage_valves(case, args) -> dict:
+    """Valve models from the cached FEM and flow stages when the case asks for them."""
+    sections = (case.suction_valve, case.discharge_valve)
+    if all(s.structure != "plate" and s.flow.backend == "analytic" for s in sections):
+        return {}
+    from pathlib import Path
+
+    from reedsim.cache import StageCache
+    from reedsim.pipeline import Context, case_valves
+
+    cache = None if args.no_cache else StageCache(Path(args.cache) if args.cache else None)
+    return case_valves(case, ctx=Context(cache=cache))

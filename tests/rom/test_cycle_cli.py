@@ -51,7 +51,8 @@ BAD_FILES = [
     ("stroke_m = 0.0150", "stroke_m = -0.015", "compressor.stroke_m: expected a number > 0"),
     ('refrigerant = "R600a"', 'refrigerant = "R600x"', "unknown refrigerant 'R600x'"),
     ("stop_lift_m = 0.0010", "stop_lift_m = 0.0", "discharge_valve.stop_lift_m: expected a stop"),
-    ("speed_hz = 50.0", "speed_hz = 50.0\nspeed_rpm = 3000", "operating_point.speed_rpm: unknown key"),
+    ("speed_hz = 50.0", "speed_hz = 50.0\nspeed_rpm = 3000",
+     "operating_point.speed_rpm: unknown key"),
 ]
 
 
@@ -90,3 +91,24 @@ def test_identified_structure_reproduces_the_beam_valve(default_case):
     with pytest.raises(ValueError, match="identified_modal_mass_kg"):
         default_case.replace({"suction_valve.structure": "identified",
                               "suction_valve.identified_natural_frequency_hz": 300.0})
+
+
+def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys):
+    """`structure = "plate"` and `flow = "potential"` run the FEM and flow stages (cached)
+    and the cycle uses their mode and flow tables (coarse mesh, few lifts: a smoke test of the
+    route, the stages have their own validation)."""
+    from reedsim.case import default_case_text
+
+    text = default_case_text().replace(
+        'structure = "beam"\nflow = "analytic"\n\n[suction_valve.reed]',
+        'structure = "plate"\n\n[suction_valve.reed]')
+    text += ("\n[suction_valve.mesh]\nelement_size_m = 0.001\nrefined_size_m = 0.0005\n"
+             '\n[suction_valve.flow]\nbackend = "potential"\nlifts = 5\n')
+    path = tmp_path / "plate.toml"
+    path.write_text(text)
+    args = ["cycle", str(path), "--json", "--no-entitlement", "--cache", str(tmp_path / "c")]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["suction"]["flutter_oscillations"] >= 1
+    assert 0 < out["eer_btu_per_wh"] < 10
+    assert any((tmp_path / "c").rglob("*.pkl"))      # stages were cached

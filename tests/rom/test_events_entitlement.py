@@ -35,7 +35,7 @@ def test_events_of_a_fluttering_trace():
     assert ev.open_angle_deg == pytest.approx(40.25, abs=0.5)   # first sample above 0
     assert ev.close_angle_deg == pytest.approx(200.0, abs=0.5)
     assert ev.flutter_oscillations == 3
-    assert ev.openings_per_cycle == 3      # |sin| touches zero twice inside: three seated lobes: three openings
+    assert ev.openings_per_cycle == 3      # three seated lobes: three openings
     assert ev.peak_lift_m == pytest.approx(x.max())
 
 

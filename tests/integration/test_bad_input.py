@@ -56,3 +56,25 @@ def test_bad_input_exits_2_with_one_message_and_no_output(name, tmp_path, stage_
     assert "Traceback" not in run.stderr
     after = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
     assert after == before        # nothing created, nothing changed (no staging folder left)
+
+
+def test_no_rendering_fails_cleanly(cold_run, coarse_case, tmp_path, monkeypatch):
+    """A renderer that returns a flat picture (no working OpenGL) stops the run with one
+    message pointing at --no-figures; nothing is written."""
+    import shutil
+
+    import numpy as np
+    import pyvista
+
+    cache = tmp_path / "cache"
+    for stage in ("geometry", "mesh", "modes", "flow"):        # renders are not cached here
+        shutil.copytree(cold_run.cache / stage, cache / stage)
+    monkeypatch.setattr(pyvista.Plotter, "screenshot",
+                        lambda self, *a, **k: np.zeros((300, 400, 3), np.uint8))
+    out = tmp_path / "out"
+    run = run_cli(coarse_case, out, cache)
+    assert run.code == 2
+    lines = [x for x in run.stderr.splitlines() if x.startswith("reedsim run: error:")]
+    assert len(lines) == 1 and "--no-figures" in lines[0] and "empty picture" in lines[0]
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if ".staging-" in p.name]

@@ -172,3 +172,27 @@ def test_case_valves_uses_the_cached_stages(cold_run, coarse_case):
         route["modes"][0]["frequency_hz"], rel=1e-8)
     assert valves["discharge"].structure == "beam"
     assert valves["discharge"].flow.backend == "analytic"
+
+
+def test_progress_bar_on_a_terminal():
+    """On a TTY the bar redraws in place (carriage return) as steps complete, then ends the
+    stage's line with its time and cache state."""
+    import time as _time
+
+    from reedsim.commands.run import ProgressBar
+    from reedsim.pipeline import StageRecord
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Tty()
+    bar = ProgressBar(stream, width=10)
+    bar.stage_started("flow", 4)
+    for k in range(4):
+        _time.sleep(0.11)
+        bar.step(f"suction lift {k}")
+    bar.stage_finished(StageRecord("flow", 0.5, "hit"))
+    text = stream.getvalue()
+    assert text.count("\r") >= 3 and "suction lift" in text
+    assert text.endswith("[4/8] flow        [##########]    0.5 s cached\n")

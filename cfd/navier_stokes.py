@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -59,12 +59,15 @@ class MeshSettings:
     ``resolution`` divides every size (2 halves them all), for convergence studies.
     """
 
-    resolution: float = 1.0
+    resolution: float = 0.6  # the default: A_ef within ~1 % of the mesh limit at Re 500
     background: float = 0.12  # far field, in d
     passage: float = 0.06  # near port-passage walls and the seat plane, in d
     gap_cells: float = 5.0  # elements across the gap, h / size
     corner_factor: float = 0.35  # size at sharp corners relative to the gap size
     max_gap_size: float = 0.04  # gap size cap at large lift, in d
+    jet: float = 0.03  # size in the zone around the sharp edges where the jets form, in d
+    jet_radius: float = 0.3  # radius of that zone, in d
+    uniform_refinements: int = 0  # split every triangle in four this many times (nested meshes)
 
     def scaled(self, factor: float) -> MeshSettings:
         return MeshSettings(**{**self.__dict__, "resolution": self.resolution * factor})
@@ -87,6 +90,7 @@ class NavierStokesResult:
     outlet_pressure_nondim: float
     n_unknowns: int
     n_triangles: int
+    mesh_resolution: float
     newton_iterations: int
     wall_time_s: float
     solution: FlowSolution | None = field(default=None, repr=False, compare=False)
@@ -161,7 +165,10 @@ def _refinements(section, v, h, settings: MeshSettings):
         out.append(Refinement(size=gap, radius=1.2 * h, edges=seat, growth=0.25))
     if corners:
         out.append(Refinement(size=settings.corner_factor * gap, radius=0.5 * gap,
-                              vertices=corners, growth=0.25))
+                              vertices=corners, growth=0.15))
+        # where the jets form: a moderately fine zone around the sharp edges
+        out.append(Refinement(size=settings.jet / r, radius=settings.jet_radius,
+                              vertices=corners, growth=0.15))
     return out
 
 
@@ -171,9 +178,13 @@ def mesh_section(section, settings: MeshSettings | None = None):
     d = port_diameter_m(section)
     v = np.asarray(section.vertices_m, dtype=float) / d
     h = float(section.lift_m) / d
-    return mesh_polygon(v, list(section.edge_tags), size=settings.background / settings.resolution,
-                        refinements=_refinements(section, v, h, settings),
-                        name=f"{section.kind} flow section at lift {section.lift_m * 1e3:.4g} mm")
+    pmesh = mesh_polygon(v, list(section.edge_tags),
+                         size=settings.background / settings.resolution,
+                         refinements=_refinements(section, v, h, settings),
+                         name=f"{section.kind} flow section at lift {section.lift_m * 1e3:.4g} mm")
+    if settings.uniform_refinements > 0:
+        pmesh = replace(pmesh, mesh=pmesh.mesh.refined(int(settings.uniform_refinements)))
+    return pmesh
 
 
 def _inlet_geometry(mesh, axisymmetric):
@@ -294,18 +305,30 @@ def reed_forces(sol: FlowSolution, p_ref: float) -> dict[str, float]:
 
 def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
                   mesh: MeshSettings | None = None, options: NewtonOptions | None = None,
-                  keep_solution: bool = False) -> NavierStokesResult:
+                  keep_solution: bool = False, retry_factor: float = 1.5) -> NavierStokesResult:
     """Laminar steady flow through ``section`` at ``reynolds_number``; 3D areas in m^2."""
     check_inputs(section, reynolds_number)
     axi = section.kind == "axisymmetric"
     d = port_diameter_m(section)
-    pmesh = mesh_section(section, mesh)
+    mesh = mesh or MeshSettings()
     where = f"lift {section.lift_m * 1e3:.4g} mm ({section.kind}, Re {reynolds_number:g})"
     try:
+        pmesh = mesh_section(section, mesh)
         sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number), options=options,
                          where=where)
-    except NavierStokesConvergenceError:
-        raise
+    except NavierStokesConvergenceError as first:
+        if retry_factor <= 1.0:
+            raise
+        # a stall is often mesh-dependent (an unresolved jet): one retry on a finer mesh
+        logger.warning("%s; retrying on a mesh %.2g times finer", first, retry_factor)
+        mesh = mesh.scaled(retry_factor)
+        pmesh = mesh_section(section, mesh)
+        try:
+            sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number),
+                             options=options, where=where)
+        except NavierStokesConvergenceError as second:
+            raise NavierStokesConvergenceError(
+                f"{second} (also on a mesh {retry_factor:.2g} times finer)") from None
     p_seat = seat_plane_pressure(sol, reynolds_number=float(reynolds_number))
     p_d = outlet_pressure(sol)
     dp0 = p_seat + 0.5 - p_d
@@ -325,6 +348,7 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
         force_area_total_m2=forces["total"] * scale,
         dp0_nondim=dp0, seat_pressure_nondim=p_seat, outlet_pressure_nondim=p_d,
         n_unknowns=sol.n_unknowns, n_triangles=pmesh.n_triangles,
+        mesh_resolution=mesh.resolution,
         newton_iterations=sol.newton_iterations, wall_time_s=sol.wall_time_s,
         solution=sol if keep_solution else None)
 
@@ -370,13 +394,15 @@ def _fields(section, result: NavierStokesResult):
 
 
 def solve_backend(section, *, reynolds_number: float | None = None,
-                  mesh_resolution: float = 1.0, newton: NewtonOptions | None = None,
-                  fields: bool = True) -> SectionFlow:
+                  mesh_resolution: float | None = None, newton: NewtonOptions | None = None,
+                  fields: bool = True, retry_factor: float = 1.5) -> SectionFlow:
     """``cfd.registry`` entry: one section, one lift. Planar values per unit depth of the full
     two-sided section, axisymmetric values in 3D (the table applies the 2D -> 3D rule)."""
     re = DEFAULT_REYNOLDS_NUMBER if reynolds_number is None else float(reynolds_number)
-    res = solve_section(section, reynolds_number=re, mesh=MeshSettings(resolution=mesh_resolution),
-                        options=newton, keep_solution=True)
+    settings = MeshSettings() if mesh_resolution is None else \
+        MeshSettings(resolution=float(mesh_resolution))
+    res = solve_section(section, reynolds_number=re, mesh=settings, options=newton,
+                        keep_solution=True, retry_factor=retry_factor)
     per_depth = 2.0 / (math.pi * res.port_diameter_m)  # inverse of the 2D -> 3D rule
     k = per_depth if section.kind == "planar" else 1.0
     info = {
@@ -385,7 +411,7 @@ def solve_backend(section, *, reynolds_number: float | None = None,
         "wall_time_s": res.wall_time_s, "dp0_over_rho_u2": res.dp0_nondim,
         "cd_port": res.cd_port, "cf": res.cf,
         "effective_force_area_momentum": res.force_area_momentum_m2 * k,
-        "mesh_resolution": float(mesh_resolution),
+        "mesh_resolution": res.mesh_resolution,
     }
     return SectionFlow(effective_flow_area=res.effective_flow_area_m2 * k,
                        effective_force_area=res.effective_force_area_m2 * k,

@@ -140,7 +140,10 @@ def _eigen(Kr, Mr, n_modes):
 
     lu = splu(Kr.tocsc(), permc_spec=LU_ORDERING)
     op = LinearOperator(Kr.shape, matvec=lu.solve, dtype=float)
-    lam, vec = eigsh(Kr, k=n_modes, M=Mr, sigma=0.0, which="LM", OPinv=op)
+    # a fixed start vector: ARPACK's default is random, and the same reed must give the same
+    # numbers run after run (cached results are keyed on inputs, not on luck)
+    v0 = np.random.default_rng(20120716).standard_normal(Kr.shape[0])
+    lam, vec = eigsh(Kr, k=n_modes, M=Mr, sigma=0.0, which="LM", OPinv=op, v0=v0)
     order = np.argsort(lam)
     lam, vec = lam[order], vec[:, order]
     vec /= np.sqrt(np.einsum("ij,ij->j", vec, Mr @ vec))

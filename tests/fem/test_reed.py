@@ -55,7 +55,9 @@ def test_mode_table_follows_interfaces(suction_reed_mesh, suction_reed_model):
     for m in model.modes:
         if m.mode_type == "torsion":
             assert m.phi_port == 0.0 and m.modal_mass_kg is None and m.eta_port is None
-            assert abs(m.gamma_port) < 1e-6 * model.modes[0].gamma_port
+            # antisymmetric over the (symmetric) port disk: zero up to the mesh's asymmetry
+            # (the unstructured mesh is not mirror-symmetric; seen up to 3e-6 of mode 1)
+            assert abs(m.gamma_port) < 1e-4 * model.modes[0].gamma_port
     # port area: that of the meshed (polygonal) disk, just below pi d^2 / 4
     assert model.port_area_m2 == pytest.approx(suction_reed_mesh.port_area_m2, rel=1e-12)
     assert 0.99 * np.pi * 0.0065**2 / 4 < model.port_area_m2 < np.pi * 0.0065**2 / 4

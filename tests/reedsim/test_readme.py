@@ -22,3 +22,25 @@ def test_readme_has_exactly_two_setup_commands():
 def test_ci_runs_the_readme_test_command_verbatim():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     assert _readme_commands()[1] in ci
+
+
+def test_readme_usage_commands_parse():
+    """Every `reedsim ...` line of the README's usage blocks is accepted by the parser."""
+    import shlex
+
+    from reedsim.cli import build_parser
+
+    text = (ROOT / "README.md").read_text()
+    usage = text.split("## Using it", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```bash\n(.*?)\n```", usage, flags=re.S)
+    commands = []
+    for block in blocks:
+        joined = block.replace("\\\n", " ")
+        for line in joined.splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line.startswith("reedsim "):
+                commands.append(line.split(">", 1)[0])
+    assert len(commands) >= 10
+    parser = build_parser()
+    for command in commands:
+        parser.parse_args(shlex.split(command)[1:])

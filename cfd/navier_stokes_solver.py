@@ -61,6 +61,7 @@ class FlowProblem:
     velocity_bc: Mapping[str, VelocityData] = field(default_factory=dict)
     symmetry: tuple[str, ...] = ()
     pin_pressure: bool = False
+    backflow: float = 1.0  # beta of the backflow term on free boundaries (0: pure do-nothing)
 
     def __post_init__(self):
         known = set(self.mesh.boundaries or {})
@@ -170,6 +171,51 @@ class _System:
         n = self.nu + self.np_
         self.fixed = fixed
         self.free = np.setdiff1d(np.arange(n), fixed)
+        self.outflow = self._outflow_basis()
+
+    def _outflow_basis(self):
+        """Facet basis on the free (do-nothing) boundaries, for the backflow term."""
+        from skfem import FacetBasis
+
+        p = self.problem
+        tags = [t for t in (p.mesh.boundaries or {})
+                if t not in p.velocity_bc and t not in p.symmetry]
+        if p.backflow <= 0.0 or not tags:
+            return None
+        facets = np.concatenate([p.mesh.boundaries[t] for t in tags])
+        return FacetBasis(p.mesh, self.basis_u.elem, facets=facets, intorder=5)
+
+    def _backflow(self, u, jacobian):
+        """Backflow stabilisation -beta ((u.n)_-) u on free boundaries (Bazilevs et al.,
+        Comput. Mech. 43 (2009) 3-37; Moghadam et al., Comput. Mech. 48 (2011) 277-291): zero
+        where the flow leaves, dissipative where it enters, so the do-nothing outlet cannot
+        feed energy into the domain."""
+        from skfem import BilinearForm, LinearForm, asm
+        from skfem.helpers import dot
+
+        fb, beta, axi = self.outflow, self.problem.backflow, self.problem.axisymmetric
+        w = fb.interpolate(u)
+
+        def weight(w):
+            return w.x[0] if axi else 1.0
+
+        @LinearForm
+        def res(v, w):
+            un = dot(w["u"], w.n)
+            return -beta * np.minimum(un, 0.0) * dot(w["u"], v) * weight(w)
+
+        r = asm(res, fb, u=w)
+        if not jacobian:
+            return r, None
+
+        @BilinearForm
+        def jac(du, v, w):
+            un = dot(w["u"], w.n)
+            inflow = (un < 0.0).astype(float)
+            return -beta * (inflow * dot(du, w.n) * dot(w["u"], v)
+                            + np.minimum(un, 0.0) * dot(du, v)) * weight(w)
+
+        return r, asm(jac, fb, u=w)
 
     def _dirichlet(self):
         p, bu = self.problem, self.basis_u
@@ -208,10 +254,13 @@ class _System:
         u, p = x[: self.nu], x[self.nu:]
         w = self.basis_u.interpolate(u)
         ru = viscosity * (self.K @ u) + asm(self.res_form, self.basis_u, u=w) + self.B.T @ p
-        r = np.concatenate([ru, self.B @ u])
+        bf_r, bf_j = self._backflow(u, jacobian) if self.outflow is not None else (0.0, None)
+        r = np.concatenate([ru + bf_r, self.B @ u])
         if not jacobian:
             return r, None
         A = viscosity * self.K + asm(self.jac_form, self.basis_u, u=w)
+        if bf_j is not None:
+            A = A + bf_j
         J = sp.bmat([[A, self.B.T], [self.B, None]], format="csr")
         return r, J
 

@@ -104,8 +104,8 @@ def test_potential_against_navier_stokes_on_the_reed_section():
     """Same planar reed section (lift 0.1 d) with both backends, Navier-Stokes at Re 500 (the
     default cap, the highest reached at this lift). A report more than a check (docs/cfd.md,
     "Potential against Navier-Stokes"): A_fe agree within 10 % (measured -5 %: the pressure
-    over the port is dp0 in both), A_ef within 30 % (measured +24 %: the laminar jet
-    reattaches on the land, so the free-streamline contraction is partly recovered)."""
+    over the port is close to dp0 in both), A_ef within 30 % (measured +24 %; the two models
+    differ in how the jet contracts after the port edge)."""
     sec = _section("planar", 0.1)
     pot = get_backend("potential").solve(sec, fields=False)
     ns = get_backend("navier_stokes").solve(sec, reynolds_number=500.0, mesh_resolution=0.5,

@@ -188,9 +188,7 @@ def _valve_rows(v: ValveModel, prescribed, trace, n_trace):
         row[K.VP_STICTION] = 1.0
         row[K.VP_KSQ] = v.squeeze_film_coefficient()
         row[K.VP_H0] = v.oil_film_thickness_m
-        # the film cannot pull harder than vacuum over the land (cavitation)
-        ri = v.port_diameter_m / 2
-        row[K.VP_FCAP] = 1e5 * np.pi * ((ri + v.seat_land_width_m) ** 2 - ri**2)
+        row[K.VP_FCAP] = v.stiction_force_cap_n()
     row[K.VP_NPRES] = PRESCRIBED_POINTS if prescribed is not None else 0
     row[K.VP_HASTRACE] = 1.0 if trace is not None else 0.0
     row[K.VP_NTRACE] = n_trace

@@ -262,8 +262,7 @@ def _valve_vector(v: ValveModel, madd: float) -> tuple[np.ndarray, np.ndarray]:
         vp[K.V_STICTION] = 1.0
         vp[K.V_KSQ] = v.squeeze_film_coefficient()
         vp[K.V_H0] = v.oil_film_thickness_m
-        ri = v.port_diameter_m / 2  # the film cannot pull harder than vacuum (as the cycle)
-        vp[K.V_FCAP] = 1e5 * np.pi * ((ri + v.seat_land_width_m) ** 2 - ri**2)
+        vp[K.V_FCAP] = v.stiction_force_cap_n()
     vp[K.V_MADD] = madd
     modes = np.array([[m.omega_rad_s, m.damping_ratio, m.phi_port, m.gamma_port]
                       for m in v.modes])

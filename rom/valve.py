@@ -98,6 +98,12 @@ class ValveModel:
         bracket = ro**4 - ri**4 - (ro**2 - ri**2) ** 2 / np.log(ro / ri)
         return 1.5 * np.pi * self.oil_viscosity_pa_s * bracket
 
+    def stiction_force_cap_n(self, ambient_pressure_pa: float = 1e5) -> float:
+        """Largest film force: the film cannot pull harder than vacuum over the land
+        (cavitation), ``p_a pi ((d/2 + s)^2 - (d/2)^2)``."""
+        ri = self.port_diameter_m / 2
+        return float(ambient_pressure_pa * np.pi * ((ri + self.seat_land_width_m) ** 2 - ri**2))
+
 
 def cantilever_shape(xi):
     """First clamped-free Euler-Bernoulli mode, normalised so that int_0^1 phi^2 = 1."""

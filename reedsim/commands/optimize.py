@@ -12,7 +12,12 @@ from __future__ import annotations
 import sys
 
 from reedsim.commands._common import add_case_argument, load_case, output_dir, print_json
-from reedsim.studies.cli_support import ProgressBar, add_execution_arguments, executor_from_args
+from reedsim.studies.cli_support import (
+    ProgressBar,
+    add_execution_arguments,
+    cache_from_args,
+    executor_from_args,
+)
 
 NAME = "optimize"
 HELP = "bounded derivative-free optimisation of the valves (EER, with stress/impact limits)"
@@ -61,7 +66,7 @@ def run(args) -> int:
     out = output_dir(args.out)
     progress = None if args.no_progress else ProgressBar("evaluations of this iteration")
     study = Study(case, out, executor=executor_from_args(args), progress=progress,
-                  retry_failed=args.retry_failed)
+                  cache=cache_from_args(args), retry_failed=args.retry_failed)
     with study.executor:
         result = optimize(study, params, objective, maximize=not args.minimize,
                           constraints=constraints, max_evaluations=args.max_evaluations,

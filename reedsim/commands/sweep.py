@@ -1,7 +1,9 @@
 """``reedsim sweep [CASE] --vary KEY=START:STOP:N [...] [--out DIR]``: a grid of designs.
 
 Keys are numeric case keys (``suction_valve.reed.thickness_m``) or valve ratios to the
-baseline (``suction_valve.stiffness_ratio``, ``suction_valve.mass_ratio``). Every point is
+baseline (``suction_valve.stiffness_ratio``, ``suction_valve.mass_ratio``). A case with
+structure = "plate" or a computed flow backend runs its FEM and flow stages through the
+stage cache (``--cache DIR``, ``--no-cache``), shared by all workers. Every point is
 written to ``DIR/points/`` as it finishes, so rerunning the same command resumes; the table
 (``sweep.csv``, ``sweep.json``), figures and ``sweep.html`` follow at the end.
 ``--study FILE`` compares the named designs of a study file instead (see docs/studies.md).
@@ -12,7 +14,12 @@ from __future__ import annotations
 import sys
 
 from reedsim.commands._common import add_case_argument, load_case, output_dir, print_json
-from reedsim.studies.cli_support import ProgressBar, add_execution_arguments, executor_from_args
+from reedsim.studies.cli_support import (
+    ProgressBar,
+    add_execution_arguments,
+    cache_from_args,
+    executor_from_args,
+)
 
 NAME = "sweep"
 HELP = "parameter sweep over case keys and valve stiffness/mass ratios, run in parallel"
@@ -59,7 +66,7 @@ def _study(args, case, out, label="points"):
 
     progress = None if args.no_progress else ProgressBar(label)
     return Study(case, out, executor=executor_from_args(args), progress=progress,
-                 retry_failed=args.retry_failed)
+                 cache=cache_from_args(args), retry_failed=args.retry_failed)
 
 
 def _sweep(args, case, params, out):

@@ -3,22 +3,37 @@
 :func:`evaluate_task` is the only function an executor calls; it runs in a worker process,
 so it takes plain picklable data (:class:`PointTask`, the case as JSON text) and returns
 plain data (:class:`Outcome`). The stages a point needs (valve structure, flow, cycle inputs)
-come from an *evaluator route* chosen by name (:data:`ROUTES`): ``"direct"`` builds them with
-:func:`reedsim.build.cycle_inputs` (beam theory, or the plate FEM for structure = "plate",
-and the analytic flow table); a cached pipeline route can be registered beside it and chosen
-by name without touching the executors. Stages are memoised per worker by case hash, so a
-ratio-only sweep builds its valves once and reruns only the cycle.
+come from an *evaluator route* chosen by name (:data:`ROUTES`):
+
+- ``"direct"``: :func:`reedsim.build.cycle_inputs` in memory (beam theory, or the plate FEM
+  solved in memory for structure = "plate", and the analytic flow table only);
+- ``"pipeline"``: the valve models of :func:`reedsim.pipeline.case_valves`, which runs the
+  geometry, mesh, plate-FEM and flow stages through the on-disk stage cache
+  (:class:`reedsim.cache.StageCache`) for the valves that ask for them, in a cache folder
+  shared by every worker (:class:`CacheSpec`). A geometry sweep computes each distinct
+  geometry's FEM and flow once; a speed or ratio sweep (and a rerun) reads them back.
+
+:func:`route_for` picks ``"pipeline"`` for a case with structure = "plate" or a computed flow
+backend, else ``"direct"`` (the fast in-memory route). Stages are memoised per worker by the
+case changes of the point, so a ratio-only sweep builds its valves once and reruns only the
+cycle; ratios (``<valve>.stiffness_ratio``/``mass_ratio``) are applied to the route's valve
+models afterwards, whichever route built them. Each outcome carries the stage provenance of
+its point (route, per-worker memo hit, and the pipeline's per-stage cache records).
 
 Stress per point: the cycle's own peak bending stress over the revolution
 (``peak_bending_stress_pa`` of the valve summary, from the stress per modal coordinate of the
-valve model) when the cycle reports it; otherwise a quasi-static estimate at the peak lift:
+valve model: beam theory, or the plate FEM's modal stress filled in by :mod:`reedsim.build`)
+when the cycle reports it; otherwise a quasi-static estimate at the peak lift:
 
 - structure = "beam" (**beam estimate**): a cantilever with a point load at the port,
   ``F = 3 E I x / a^3``, ``M = F a`` at the clamp, ``sigma = M (h/2) / I = 3 E h x / (2 a^2)``,
   ``a`` the port centre's distance from the clamp, ``x`` the peak port lift;
-- structure = "plate": the plate FEM's peak surface von Mises stress for a static port lift
-  (uniform pressure on the port disk, :meth:`fem.StructuralModel.static_stress`), scaled
-  linearly to the peak lift.
+- structure = "plate", direct route: the plate FEM's peak surface von Mises stress for a
+  static port lift (uniform pressure on the port disk,
+  :meth:`fem.StructuralModel.static_stress`), scaled linearly to the peak lift;
+- pipeline route: the valve model's stress per modal coordinate of mode 1 over its port
+  modal displacement (stress per unit port lift of mode 1), else the beam estimate for a
+  beam, else NaN (no stress known).
 
 Fatigue margin = ``[<valve>.material] endurance_limit_pa / max_stress_pa`` (> 1 is safe).
 Ratios (stiffness_ratio, mass_ratio) leave the stress per unit lift of the geometry unchanged.
@@ -31,6 +46,7 @@ import logging
 import math
 import time
 import traceback
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -107,6 +123,29 @@ class WarmStart:
 
 
 @dataclass(frozen=True)
+class CacheSpec:
+    """Where the pipeline route's workers keep stage results (picklable, hashable).
+
+    ``folder``: a stage cache folder every worker can reach, or ``None`` for the worker's
+    per-user default (``$REEDSIM_CACHE_DIR/stages`` or ``~/.cache/reedsim/stages``, resolved
+    on the worker, so a remote cluster uses its own); ``enabled=False``: compute every stage,
+    store nothing (``--no-cache``).
+    """
+
+    folder: str | None = None
+    enabled: bool = True
+
+    def context(self):
+        """A fresh :class:`reedsim.pipeline.Context` over this cache (or none)."""
+        from reedsim.cache import StageCache
+        from reedsim.pipeline import Context
+
+        if not self.enabled:
+            return Context(cache=None)
+        return Context(cache=StageCache(None if self.folder is None else Path(self.folder)))
+
+
+@dataclass(frozen=True)
 class PointTask:
     """One design point to evaluate."""
 
@@ -117,6 +156,7 @@ class PointTask:
     route: str = "direct"
     evaluator: str = "cycle"
     traces: bool = False
+    cache: CacheSpec = field(default_factory=CacheSpec)
 
 
 @dataclass(frozen=True)
@@ -132,12 +172,14 @@ class Outcome:
     seconds: float = 0.0
     warm: WarmStart | None = field(default=None, repr=False)
     traces: dict | None = field(default=None, repr=False)
+    #: how the point's stages were obtained: {"route", "memo", "stages": [StageRecord dicts]}
+    provenance: dict | None = field(default=None, repr=False)
 
     def record(self) -> dict:
         """The JSON record written to the results store."""
         return {"key": self.key, "index": self.index, "point": self.point,
                 "status": self.status, "error": self.error, "seconds": self.seconds,
-                "row": self.row, "traces": self.traces}
+                "row": self.row, "traces": self.traces, "provenance": self.provenance}
 
 
 @dataclass(frozen=True)
@@ -147,6 +189,7 @@ class Stages:
     inputs: object                       # rom.cycle.CycleInputs
     stress_per_lift_pa_per_m: dict       # {"suction": ..., "discharge": ...}
     endurance_limit_pa: dict
+    records: tuple = ()                  # pipeline StageRecord dicts (pipeline route)
 
 
 def beam_stress_per_lift(case: Case, valve: str) -> float:
@@ -156,7 +199,12 @@ def beam_stress_per_lift(case: Case, valve: str) -> float:
     return 3.0 * sec.material.youngs_modulus_pa * sec.reed.thickness_m / (2.0 * a * a)
 
 
-def _direct_stages(case: Case) -> Stages:
+def _limits(case: Case) -> dict:
+    return {v: getattr(case, f"{v}_valve").material.endurance_limit_pa for v in VALVE_NAMES}
+
+
+def _direct_stages(case: Case, cache: CacheSpec | None = None) -> Stages:
+    """The in-memory route (no stage cache; ``cache`` is ignored)."""
     from reedsim import build
 
     valves, per_lift = {}, {}
@@ -175,8 +223,39 @@ def _direct_stages(case: Case) -> Stages:
             valves[v] = build.valve_from_case(case, v)
             per_lift[v] = beam_stress_per_lift(case, v)
     inputs = build.cycle_inputs(case, suction=valves["suction"], discharge=valves["discharge"])
-    limits = {v: getattr(case, f"{v}_valve").material.endurance_limit_pa for v in VALVE_NAMES}
-    return Stages(inputs, per_lift, limits)
+    return Stages(inputs, per_lift, _limits(case))
+
+
+def needs_pipeline(case: Case) -> bool:
+    """Whether a valve of ``case`` asks for the plate FEM or a computed flow table."""
+    return any(getattr(case, f"{v}_valve").structure == "plate"
+               or getattr(case, f"{v}_valve").flow.backend != "analytic" for v in VALVE_NAMES)
+
+
+def route_for(case: Case) -> str:
+    """The route a study of ``case`` uses by default (module docstring)."""
+    return "pipeline" if needs_pipeline(case) else "direct"
+
+
+def _model_stress_per_lift(case: Case, valve: str, model) -> float:
+    """Stress per unit port lift of mode 1 from the valve model (module docstring)."""
+    stress = getattr(model, "stress_per_modal_coordinate_pa", None)
+    if stress:
+        return float(stress[0]) / float(model.modes[0].phi_port)
+    if getattr(case, f"{valve}_valve").structure == "beam":
+        return beam_stress_per_lift(case, valve)
+    return math.nan
+
+
+def _pipeline_stages(case: Case, cache: CacheSpec | None = None) -> Stages:
+    """Valves through the cached pipeline stages (:func:`reedsim.pipeline.case_valves`)."""
+    from reedsim import build, pipeline
+
+    ctx = (cache or CacheSpec()).context()
+    valves = pipeline.case_valves(case, ctx=ctx)
+    inputs = build.cycle_inputs(case, suction=valves["suction"], discharge=valves["discharge"])
+    per_lift = {v: _model_stress_per_lift(case, v, valves[v]) for v in VALVE_NAMES}
+    return Stages(inputs, per_lift, _limits(case), tuple(r.to_dict() for r in ctx.records))
 
 
 def _plate_model(case: Case, valve: str):
@@ -185,30 +264,58 @@ def _plate_model(case: Case, valve: str):
     return structural_model_from_valve(case, f"{valve}_valve")
 
 
-#: evaluator routes by name: case -> Stages
-ROUTES = {"direct": _direct_stages}
+#: evaluator routes by name: (case, CacheSpec) -> Stages
+ROUTES = {"direct": _direct_stages, "pipeline": _pipeline_stages}
+
+#: per-worker memo of route stages: (spec, changes, route, cache) -> Stages, newest last
+_MEMO: OrderedDict = OrderedDict()
+MEMO_SIZE = 32
 
 
-@lru_cache(maxsize=32)
-def _stages(spec: CaseSpec, changes_json: str, route: str) -> Stages:
-    case = _case(spec)
-    changes = json.loads(changes_json)
-    if changes:
-        case = case.replace(changes)
+def _stages(spec: CaseSpec, changes_json: str, route: str,
+            cache: CacheSpec) -> tuple[Stages, bool]:
+    """``(stages, memo_hit)`` for the case changes of a point, memoised per worker."""
+    key = (spec, changes_json, route, cache)
+    if key in _MEMO:
+        _MEMO.move_to_end(key)
+        return _MEMO[key], True
     try:
         build = ROUTES[route]
     except KeyError:
         raise StudyError(f"unknown study route {route!r} (known: {', '.join(ROUTES)})") from None
-    return build(case)
+    case = _case(spec)
+    changes = json.loads(changes_json)
+    if changes:
+        case = case.replace(changes)
+    stages = build(case, cache)
+    _MEMO[key] = stages
+    while len(_MEMO) > MEMO_SIZE:
+        _MEMO.popitem(last=False)
+    return stages, False
+
+
+def clear_memo() -> None:
+    """Forget this process's memoised stages (tests; a changed stage cache folder)."""
+    _MEMO.clear()
+
+
+def point_stages(task: PointTask):
+    """(CycleInputs, Stages, provenance) of a task: case changes through the route, then
+    the ratios on the route's valve models."""
+    changes, ratios = split_point(task.point)
+    stages, memo = _stages(task.base, json.dumps(changes, sort_keys=True), task.route,
+                           task.cache)
+    inputs = stages.inputs
+    for valve, r in ratios.items():
+        inputs = replace(inputs, **{valve: scale_valve(getattr(inputs, valve), **r)})
+    provenance = {"route": task.route, "memo": memo,
+                  "stages": [] if memo else list(stages.records)}
+    return inputs, stages, provenance
 
 
 def point_inputs(task: PointTask):
     """(CycleInputs, Stages) for a task: case changes through the route, then ratios."""
-    changes, ratios = split_point(task.point)
-    stages = _stages(task.base, json.dumps(changes, sort_keys=True), task.route)
-    inputs = stages.inputs
-    for valve, r in ratios.items():
-        inputs = replace(inputs, **{valve: scale_valve(getattr(inputs, valve), **r)})
+    inputs, stages, _ = point_stages(task)
     return inputs, stages
 
 
@@ -224,14 +331,22 @@ def row_from_result(result, stages: Stages) -> dict:
         if stress is None:
             stress = stages.stress_per_lift_pa_per_m[v] * vs["peak_lift_m"]
         row[f"{v}_max_stress_pa"] = stress
-        row[f"{v}_fatigue_margin"] = (stages.endurance_limit_pa[v] / stress
-                                      if stress > 0 else math.inf)
-    row["max_stress_pa"] = max(row[f"{v}_max_stress_pa"] for v in VALVE_NAMES)
-    row["min_fatigue_margin"] = min(row[f"{v}_fatigue_margin"] for v in VALVE_NAMES)
+        if not math.isfinite(stress):
+            row[f"{v}_fatigue_margin"] = math.nan
+        else:
+            row[f"{v}_fatigue_margin"] = (stages.endurance_limit_pa[v] / stress
+                                          if stress > 0 else math.inf)
+    # an unknown stress (NaN) makes the worst case unknown too, whatever the other valve
+    row["max_stress_pa"] = _worst(max, [row[f"{v}_max_stress_pa"] for v in VALVE_NAMES])
+    row["min_fatigue_margin"] = _worst(min, [row[f"{v}_fatigue_margin"] for v in VALVE_NAMES])
     for q in ("seat_impact_velocity_m_s", "stop_impact_velocity_m_s", "flutter_oscillations"):
         vals = [row[f"{v}_{q}"] for v in VALVE_NAMES if row[f"{v}_{q}"] is not None]
         row[q] = max(vals) if vals else 0.0
     return row
+
+
+def _worst(pick, values: list[float]) -> float:
+    return math.nan if any(math.isnan(x) for x in values) else pick(values)
 
 
 def _traces(result) -> dict:
@@ -246,13 +361,14 @@ def _cycle_evaluator(task: PointTask, start):
     """The default evaluator: route stages, ratios, the periodic cycle, the row."""
     from rom.cycle import simulate
 
-    inputs, stages = point_inputs(task)
+    inputs, stages, provenance = point_stages(task)
     result = simulate(inputs, start=start)
     return (row_from_result(result, stages), WarmStart.of(result),
-            _traces(result) if task.traces else None)
+            _traces(result) if task.traces else None, provenance)
 
 
-#: evaluators by name: (task, start) -> (row, warm start or None, traces or None)
+#: evaluators by name: (task, start) -> (row, warm start or None, traces or None[,
+#: provenance dict])
 EVALUATORS = {"cycle": _cycle_evaluator}
 
 
@@ -263,14 +379,15 @@ def evaluate_task(task: PointTask, start: WarmStart | Outcome | None = None) -> 
     t0 = time.perf_counter()
     try:
         evaluator = EVALUATORS[task.evaluator]
-        row, warm, traces = evaluator(task, start)
+        row, warm, traces, *extra = evaluator(task, start)
     except Exception as exc:  # a failing point is recorded and the study goes on
         logger.debug("point %s failed:\n%s", task.key, traceback.format_exc())
         return Outcome(task.key, task.index, task.point, "error",
                        error=f"{type(exc).__name__}: {exc}",
                        seconds=time.perf_counter() - t0)
     return Outcome(task.key, task.index, task.point, "ok", row=row,
-                   seconds=time.perf_counter() - t0, warm=warm, traces=traces)
+                   seconds=time.perf_counter() - t0, warm=warm, traces=traces,
+                   provenance=extra[0] if extra else None)
 
 
 def outcome_from_record(record: dict, *, index: int | None = None) -> Outcome:
@@ -278,4 +395,5 @@ def outcome_from_record(record: dict, *, index: int | None = None) -> Outcome:
     return Outcome(record["key"], record["index"] if index is None else index,
                    record["point"], record["status"],
                    row=record.get("row") or {}, error=record.get("error"),
-                   seconds=record.get("seconds") or 0.0, traces=record.get("traces"))
+                   seconds=record.get("seconds") or 0.0, traces=record.get("traces"),
+                   provenance=record.get("provenance"))

@@ -25,20 +25,26 @@ class Study:
 
     ``out``: the study folder (None keeps results in memory only); ``executor``: a
     :class:`~reedsim.studies.execute.SerialExecutor` (default) or ``DaskExecutor``;
-    ``route``/``evaluator``: names in :data:`evaluate.ROUTES` / :data:`evaluate.EVALUATORS`;
-    ``progress(done, total)``: called as points finish; ``retry_failed``: recompute points
-    stored as failed.
+    ``route``/``evaluator``: names in :data:`evaluate.ROUTES` / :data:`evaluate.EVALUATORS`
+    (route ``None``: :func:`evaluate.route_for` the case, i.e. ``"pipeline"`` when a valve
+    asks for the plate FEM or a computed flow table, else ``"direct"``); ``cache``: the
+    stage cache of the pipeline route (:class:`evaluate.CacheSpec`; default: the workers'
+    per-user cache); ``progress(done, total)``: called as points finish; ``retry_failed``:
+    recompute points stored as failed.
     """
 
     def __init__(self, case: Case, out: str | Path | None = None, *, executor=None,
-                 route: str = "direct", evaluator: str = "cycle", retry_failed: bool = False,
+                 route: str | None = None, evaluator: str = "cycle",
+                 cache: ev.CacheSpec | None = None, retry_failed: bool = False,
                  progress: Callable[[int, int], None] | None = None):
         self.case = case
         self.out = None if out is None else Path(out)
         self.spec = ev.CaseSpec.of(case)
         self.store = ResultStore(self.out)
         self.executor = executor or SerialExecutor()
-        self.route, self.evaluator = route, evaluator
+        self.route = ev.route_for(case) if route is None else route
+        self.evaluator = evaluator
+        self.cache = cache or ev.CacheSpec()
         self.retry_failed = retry_failed
         self.progress = progress
         self.computed = 0
@@ -47,7 +53,7 @@ class Study:
     def task(self, point: dict, index: int, *, traces: bool = False) -> ev.PointTask:
         key = point_key(self.spec.text, self.route, self.evaluator, point)
         return ev.PointTask(key, index, dict(point), self.spec, self.route, self.evaluator,
-                            traces)
+                            traces, self.cache)
 
     def _stored(self, task: ev.PointTask) -> ev.Outcome | None:
         rec = self.store.get(task.key)

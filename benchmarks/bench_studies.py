@@ -1,9 +1,15 @@
 """Cycle-only sweep throughput (points/s/core) and the speed-up with 2 dask workers.
 
-Run: python benchmarks/bench_studies.py [--points N] [--repeats R]. Prints one JSON object.
-Each configuration is warmed up first (worker start-up, numba load, gas tables), then a
-ratio-only sweep (suction mass ratio x discharge stiffness ratio: only the cycle reruns) is
-timed ``repeats`` times; the minimum is reported (the machine is shared, timings are noisy).
+Run: python benchmarks/bench_studies.py [--points N] [--repeats R] [--no-pipeline]. Prints
+one JSON object. Each configuration is warmed up first (worker start-up, numba load, gas
+tables), then a ratio-only sweep (suction mass ratio x discharge stiffness ratio: only the
+cycle reruns) is timed ``repeats`` times; the minimum is reported (the machine is shared,
+timings are noisy).
+
+The ``pipeline`` figures (in-process, coarse plate-FEM + potential-flow case) are seconds per
+point of the pipeline route: a thickness sweep on an empty stage cache (every geometry's
+FEM computed), the same sweep again on the filled cache (stages read back), a speed sweep on
+the cached geometry, and that speed sweep with ``--no-cache`` (FEM and flow every point).
 """
 
 from __future__ import annotations
@@ -11,9 +17,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import tempfile
 import time
 
 from reedsim import case as casemod
+from reedsim.studies import evaluate as ev
 from reedsim.studies.execute import DaskExecutor, SerialExecutor
 from reedsim.studies.parameters import parse_sweep
 from reedsim.studies.study import Study
@@ -37,10 +45,52 @@ def _once(executor, case, params):
     return time.perf_counter() - t0, sum(o.seconds for o in table.outcomes), table.failed
 
 
+def _plate_case():
+    changes = {}
+    for v in ("suction_valve", "discharge_valve"):
+        changes.update({f"{v}.structure": "plate", f"{v}.mesh.element_size_m": 0.001,
+                        f"{v}.mesh.refined_size_m": 0.0005, f"{v}.flow.lifts": 5,
+                        f"{v}.flow.backend": "potential"})
+    return casemod.load().replace(changes)
+
+
+def _per_point(case, params, cache) -> float:
+    ev.clear_memo()
+    t0 = time.perf_counter()
+    table = run_sweep(Study(case, cache=cache), params)
+    if table.failed:
+        raise RuntimeError(f"{table.failed} pipeline points failed")
+    return (time.perf_counter() - t0) / len(table.outcomes)
+
+
+def _pipeline_figures(repeats: int, points: int = 4) -> dict:
+    """Seconds per point of the pipeline route (module docstring), min over repeats."""
+    case = _plate_case()
+    thick = [parse_sweep(f"suction_valve.reed.thickness_m=1.4e-4:1.6e-4:{points}")]
+    speed = [parse_sweep(f"operating_point.speed_hz=45:55:{points}")]
+    best = {k: float("inf") for k in ("geometry_sweep_cold", "geometry_sweep_cached",
+                                      "speed_sweep_cached", "speed_sweep_no_cache")}
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory(prefix="bench-studies-cache-") as folder:
+            cache = ev.CacheSpec(folder)
+            figures = {"geometry_sweep_cold": _per_point(case, thick, cache),
+                       "geometry_sweep_cached": _per_point(case, thick, cache),
+                       "speed_sweep_cached": _per_point(case, speed, cache),
+                       "speed_sweep_no_cache": _per_point(case, speed,
+                                                          ev.CacheSpec(enabled=False))}
+        best = {k: min(best[k], figures[k]) for k in best}
+    return {"points_per_sweep": points,
+            **{f"{k}_s_per_point": v for k, v in best.items()},
+            "speed_sweep_cache_speedup": best["speed_sweep_no_cache"]
+            / best["speed_sweep_cached"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=48)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--no-pipeline", action="store_true",
+                    help="skip the pipeline-route (plate FEM, stage cache) figures")
     args = ap.parse_args()
     case = casemod.load()
     params = _params(args.points)
@@ -81,6 +131,8 @@ def main() -> None:
     out["meets_throughput_target"] = (out["dask_1_worker_points_per_s_per_core"]
                                       >= TARGET_POINTS_PER_S_PER_CORE)
     out["meets_speedup_target"] = out["speedup_2_workers"] >= TARGET_SPEEDUP_2
+    if not args.no_pipeline:
+        out["pipeline"] = _pipeline_figures(max(1, min(args.repeats, 3)))
     print(json.dumps(out, indent=2))
 
 

@@ -77,8 +77,8 @@ N_VP = 17
 NQ = 14
 # aux vector returned by evaluate()
 (A_P, A_T, A_LAM_S, A_LAM_D, A_X_S, A_V_S, A_X_D, A_V_D, A_MDOT_S, A_MDOT_D, A_VDOT, A_PUP,
- A_PDN, A_F_S, A_F_D, A_V, A_QDOT, A_PPL_S, A_PPL_D) = range(19)
-N_AUX = 19
+ A_PDN, A_F_S, A_F_D, A_V, A_QDOT) = range(17)
+N_AUX = 17
 # samples: column 0 time, 1..N_AUX the aux vector, then the valve states, then y
 N_SAMPLE = N_AUX + 2
 
@@ -422,8 +422,6 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
     aux[A_F_D] = force[1]
     aux[A_V] = v
     aux[A_QDOT] = qdot
-    aux[A_PPL_S] = p_up
-    aux[A_PPL_D] = p_dn
 
 
 @njit(cache=True)

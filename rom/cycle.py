@@ -425,7 +425,7 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
     m_in = q[K.Q_MS_FWD] - q[K.Q_MS_BACK]
     m_out = q[K.Q_MD_FWD] - q[K.Q_MD_BACK] + q[K.Q_MLEAK]
     mass_err = abs(m_in - m_out) / max(abs(m_in), 1e-300)
-    du = y_end[1] - _cycle_start_u(samples, oq)
+    du = y_end[1] - samples[0, K.N_SAMPLE + 1]  # change of U over the revolution
     energy_in = q[K.Q_WORK] + q[K.Q_HEAT] + q[K.Q_HS]
     energy_out = q[K.Q_HD] + q[K.Q_HLEAK] + du
     energy_err = abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300)
@@ -512,10 +512,6 @@ def _peak_stress(valve: ValveModel, qhist):
     peak = float(np.max(np.abs(qhist[:, :coef.size] @ coef)))
     margin = valve.endurance_limit_pa / peak if valve.endurance_limit_pa and peak > 0 else None
     return peak, margin
-
-
-def _cycle_start_u(samples, oq):
-    return samples[0, K.N_SAMPLE + 1]
 
 
 # ---------------------------------------------------------------------------------------

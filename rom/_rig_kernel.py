@@ -326,7 +326,9 @@ def integrate(t_end, y0, flag0, g, disc, trace, vp, modes, ft, atol, rtol, hmax,
     y = y0.copy()
     flag = int(flag0)
     k1 = np.empty(ny)
-    ks = np.empty((6, ny))
+    # zeros, not empty: the stage loop multiplies ks[4] by a zero weight before stage 5 fills
+    # it, and 0 * (uninitialised NaN) is NaN (a first step that failed at random)
+    ks = np.zeros((6, ny))
     yt = np.empty(ny)
     y1 = np.empty(ny)
     yd = np.empty(ny)

@@ -45,7 +45,8 @@ def _lift_row(lift_over_d, repeats):
         try:
             res, dt = _solve("axisymmetric", lift_over_d, RE)
         except FlowConvergenceError as exc:
-            return {"lift_over_d": lift_over_d, "converged": False, "error": str(exc)}
+            return {"lift_over_d": lift_over_d, "converged": False, "error": str(exc),
+                    "reynolds_number_reached": getattr(exc, "reynolds_number_reached", None)}
         times.append(dt)
     return {"lift_over_d": lift_over_d, "lift_m": lift_over_d * D, "converged": True,
             "reynolds_number": RE, "seconds_min": min(times), "seconds_all": times,
@@ -90,7 +91,9 @@ def _potential_vs_ns(lift_over_d):
 
 def main(argv) -> int:
     quick = "--quick" in argv
-    lifts = (0.1,) if quick else (0.05, 0.1, 0.2, 0.4)
+    # 0.4 d / 9: the smallest lift of the default table (default_lifts), where the steady
+    # branch folds before Re 500 (docs/cfd.md, "Limits")
+    lifts = (0.1,) if quick else (0.4 / 9.0, 0.05, 0.1, 0.2, 0.4)
     rows = [_lift_row(x, 1 if quick else 2) for x in lifts]
     conv = _convergence(0.1)
     ok = [r for r in rows if r["converged"]]

@@ -327,8 +327,12 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
             sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number),
                              options=options, where=where)
         except NavierStokesConvergenceError as second:
+            reached = max(first.reynolds_number_reached, second.reynolds_number_reached)
             raise NavierStokesConvergenceError(
-                f"{second} (also on a mesh {retry_factor:.2g} times finer)") from None
+                f"{second} (also on a mesh {retry_factor:.2g} times finer; largest Re reached "
+                f"at this lift on either mesh: {reached:.4g})",
+                reynolds_number_reached=reached,
+                reynolds_number_failed=second.reynolds_number_failed) from None
     p_seat = seat_plane_pressure(sol, reynolds_number=float(reynolds_number))
     p_d = outlet_pressure(sol)
     dp0 = p_seat + 0.5 - p_d

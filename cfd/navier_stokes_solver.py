@@ -25,6 +25,7 @@ geometric Re steps, halved on failure); direct sparse solves (SuperLU via scipy)
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -43,7 +44,18 @@ class NavierStokesError(FlowError):
 
 
 class NavierStokesConvergenceError(FlowConvergenceError):
-    """Newton/continuation did not converge (the message says where, e.g. which lift)."""
+    """Newton/continuation did not converge (the message says where, e.g. which lift).
+
+    ``reynolds_number_reached`` is the largest Re at which the continuation converged (0 if
+    none), ``reynolds_number_failed`` the Re it could not reach: a solve at or below
+    ``reynolds_number_reached`` follows the same branch and converges.
+    """
+
+    def __init__(self, message: str, *, reynolds_number_reached: float = 0.0,
+                 reynolds_number_failed: float = float("nan")):
+        super().__init__(message)
+        self.reynolds_number_reached = float(reynolds_number_reached)
+        self.reynolds_number_failed = float(reynolds_number_failed)
 
 
 @dataclass(frozen=True)
@@ -377,10 +389,16 @@ def _predict(system: _System, states, x, re_next):
 
 def _fail(where, re_next, re_now):
     at = f" at {where}" if where else ""
+    if re_now > 0.0:
+        advice = (" (at small lifts: where the steady laminar branch turns back, a fold; "
+                  "docs/cfd.md 'Limits'); lower [<valve>.flow] reynolds_number to at most "
+                  f"{math.floor(re_now):d} for this lift, or refine the mesh")
+    else:
+        advice = "; no continuation step converged: refine the mesh or check the set-up"
     raise NavierStokesConvergenceError(
         f"Navier-Stokes Newton iteration did not converge{at}: stuck at Re = {re_next:.4g} "
-        f"(last converged Re = {re_now:.4g}); refine the mesh or lower "
-        "[<valve>.flow] reynolds_number")
+        f"(last converged Re = {re_now:.4g}){advice}",
+        reynolds_number_reached=re_now, reynolds_number_failed=re_next)
 
 
 def boundary_points(mesh, tags: Sequence[str]) -> np.ndarray:

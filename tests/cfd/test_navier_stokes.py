@@ -27,9 +27,9 @@ from cfd.navier_stokes import (
     solve_section,
     zero_lift_force_area,
 )
-from cfd.navier_stokes_solver import NewtonOptions
+from cfd.navier_stokes_solver import NavierStokesConvergenceError, NewtonOptions
 from cfd.registry import get_backend
-from cfd.table import flow_table
+from cfd.table import default_lifts, flow_table
 from geometry.errors import GeometryError
 from geometry.sections import FlowSection, flow_section
 
@@ -163,6 +163,32 @@ def test_non_converging_solve_names_the_lift():
     with a FlowConvergenceError that names the lift (in mm) and the Reynolds number."""
     sec = _section("axisymmetric", 0.05)
     opts = NewtonOptions(max_iterations=1, min_ratio=1.5)
-    with pytest.raises(FlowConvergenceError, match=r"lift 0\.325 mm .*Re 500"):
+    with pytest.raises(FlowConvergenceError, match=r"lift 0\.325 mm .*Re 500") as info:
         solve_backend(sec, reynolds_number=500.0, mesh_resolution=0.3, newton=opts,
                       fields=False, retry_factor=1.0)
+    # no step converged: the error says so and suggests no Re
+    assert info.value.reynolds_number_reached == 0.0
+    assert 0.0 < info.value.reynolds_number_failed <= 500.0
+    assert "no continuation step converged" in str(info.value)
+
+
+@pytest.mark.slow
+def test_smallest_default_lift_folds_below_re_500():
+    """Documents a limit, not a success (docs/cfd.md, "Limits"): at the smallest default lift
+    of the default suction valve (default_lifts: 0.4 d / 9 = 0.044 d, axisymmetric) the steady
+    laminar branch followed from Stokes flow by continuation in Re turns back (a fold) before
+    Re 500. Evidence in docs/cfd.md: pseudo-arclength continuation on the default mesh turns
+    at Re 373.9 (dRe/ds changes sign), and pseudo-transient continuation at Re 500 does not
+    settle. On this coarser mesh (resolution 0.4) the continuation stalls near Re 437; the test
+    checks that the solve fails as a convergence error that names the lift and the largest Re
+    reached, which lies between 300 and 500 (the fold is mesh-dependent, 374 to 437 on the
+    meshes tried)."""
+    lift = default_lifts(D)[1]
+    sec = flow_section("axisymmetric", lift_m=lift, port_diameter_m=D, reed_width_m=W,
+                       seat_land_width_m=S)
+    with pytest.raises(NavierStokesConvergenceError, match=r"lift 0\.2889 mm") as info:
+        solve_section(sec, reynolds_number=500.0, mesh=MeshSettings(resolution=0.4),
+                      retry_factor=1.0)
+    reached = info.value.reynolds_number_reached
+    assert 300.0 < reached < info.value.reynolds_number_failed <= 500.0
+    assert f"reynolds_number to at most {math.floor(reached)} for this lift" in str(info.value)

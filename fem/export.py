@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -37,11 +35,8 @@ def write_modes_vtu(model: StructuralModel, path: str | Path) -> Path:
     mesh = meshio.Mesh(pts, [("triangle", fields.triangles)], point_data=data,
                        field_data={f"frequency_hz_mode_{k + 1}": np.array([m.frequency_hz])
                                    for k, m in enumerate(model.modes)})
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".vtu")
-    os.close(fd)
-    try:
+    from geometry.atomic import atomic_path
+
+    with atomic_path(path, suffix=".vtu") as tmp:
         mesh.write(tmp, file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
     return path

@@ -17,12 +17,11 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import pickle
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from geometry.atomic import write_bytes
 from reedsim import __version__
 
 logger = logging.getLogger(__name__)
@@ -132,15 +131,7 @@ class StageCache:
             logger.warning("stage %s: result cannot be cached (%s)", stage, exc)
             return
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "wb") as fh:
-                    fh.write(blob)
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+            write_bytes(path, blob)
         except OSError as exc:
             message = f"cannot write cache entry in {path.parent} ({exc.strerror})"
             logger.warning(message)

@@ -12,7 +12,6 @@ import copy
 import hashlib
 import json
 import math
-import os
 import sys
 from dataclasses import dataclass, field, make_dataclass
 from functools import cache
@@ -21,6 +20,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from geometry.atomic import write_text
 from geometry.errors import ReedsimError
 from reedsim.schema import OPTIONAL_SECTIONS, REQUIRED, SECTIONS, VALVES, Key
 
@@ -382,10 +382,7 @@ def _known_fluids() -> frozenset[str]:
                 names.add(alias)
     names = sorted(n.upper() for n in names)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(names))
-        os.replace(tmp, path)
+        write_text(path, json.dumps(names))
     except OSError:
         pass
     return frozenset(names)

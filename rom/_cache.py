@@ -11,10 +11,11 @@ import hashlib
 import json
 import logging
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from geometry.atomic import atomic_path
 
 logger = logging.getLogger(__name__)
 
@@ -50,10 +51,7 @@ def load_arrays(kind: str, key: str) -> dict[str, np.ndarray] | None:
 def save_arrays(kind: str, key: str, arrays: dict[str, np.ndarray]) -> None:
     folder = cache_dir() / kind
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz.tmp")
-        with os.fdopen(fd, "wb") as fh:
+        with atomic_path(folder / f"{key}.npz") as tmp, tmp.open("wb") as fh:
             np.savez(fh, _key=np.array(key), **arrays)
-        os.replace(tmp, folder / f"{key}.npz")
     except OSError as exc:
         logger.warning("could not write cache entry in %s (%s)", folder, exc)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import tempfile
 from pathlib import Path
 
+from geometry.atomic import write_text
 from reedsim.case import Case, CaseError, load
 
 VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}
@@ -56,11 +56,4 @@ def output_dir(path: str | None) -> Path | None:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write a text file via a temporary file and a rename: never half-written."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, text)

@@ -91,19 +91,13 @@ def run(args) -> int:
 
 
 def _write_mesh(path, mesh) -> None:
-    import os
-    import tempfile
 
     import meshio
 
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".vtu")
-    os.close(fd)
-    try:
+    from geometry.atomic import atomic_path
+
+    with atomic_path(path, suffix=".vtu") as tmp:
         meshio.write(tmp, mesh, file_format="vtu")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def _text(d: dict) -> str:

@@ -8,13 +8,11 @@ physical tags 1 clamp, 10 plate, 11 port, 12 land) and ``<valve>.vtu``.
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from pathlib import Path
-
 from typing import TYPE_CHECKING
 
+from geometry.atomic import atomic_path
 from reedsim.case import Case
 from reedsim.commands._common import (
     VALVE_CHOICES,
@@ -77,16 +75,11 @@ def _write_mesh(mesh: ReedMesh, out: Path, stem: str) -> list[str]:
     msh = mesh.to_meshio()
     for suffix, fmt in ((".msh", "gmsh22"), (".vtu", "vtu")):
         target = out / f"{stem}{suffix}"
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{target.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
+        with atomic_path(target) as tmp:
             if fmt == "gmsh22":
                 msh.write(tmp, file_format=fmt, binary=False)
             else:
                 msh.write(tmp, file_format=fmt)
-            os.replace(tmp, target)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
         written.append(str(target))
     return written
 

@@ -171,17 +171,10 @@ def plot_rig(result, path: Path) -> None:
 
 
 def _save_figure(fig, path: Path) -> None:
-    import os
-    import tempfile
+    from geometry.atomic import atomic_path
 
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _simulate(args) -> int:

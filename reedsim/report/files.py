@@ -5,13 +5,13 @@ from __future__ import annotations
 import functools
 import io
 import json
-import os
 import platform
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from geometry.atomic import atomic_path, write_bytes
 from reedsim import __version__
 from reedsim.build import VALVE_NAMES
 from reedsim.commands._common import jsonable, write_atomic
@@ -195,14 +195,7 @@ def _mesh_files(result, valve: str) -> dict[str, bytes]:
 
 
 def _write_bytes(target: Path, blob: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(blob)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_bytes(target, blob)
 
 
 def write_fields(result, folder: Path) -> list[str]:
@@ -220,13 +213,8 @@ def write_fields(result, folder: Path) -> list[str]:
 
 
 def _write_meshio(mesh, target: Path, fmt: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=target.suffix)
-    os.close(fd)
-    try:
+    with atomic_path(target) as tmp:
         if fmt == "gmsh22":
             mesh.write(tmp, file_format=fmt, binary=False)
         else:
             mesh.write(tmp, file_format=fmt)
-        os.replace(tmp, target)
-    finally:
-        Path(tmp).unlink(missing_ok=True)

@@ -14,12 +14,11 @@ import io
 import json
 import logging
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from geometry.atomic import write_bytes, write_text
 from reedsim.studies.store import _jsonable, write_json_atomic
 
 logger = logging.getLogger(__name__)
@@ -42,14 +41,7 @@ PLOTTED = (
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, text)
 
 
 def write_table(out: Path, name: str, rows: list[dict], columns: list[str]) -> list[Path]:
@@ -189,12 +181,7 @@ def _png(plt, fig) -> bytes:
 def write_figures(out: Path, figs: dict[str, bytes]) -> list[Path]:
     paths = []
     for name, data in figs.items():
-        path = out / name
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-        paths.append(path)
+        paths.append(write_bytes(out / name, data))
     return paths
 
 

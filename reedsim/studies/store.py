@@ -12,8 +12,9 @@ import hashlib
 import json
 import logging
 import os
-import tempfile
 from pathlib import Path
+
+from geometry.atomic import atomic_path
 
 logger = logging.getLogger(__name__)
 
@@ -41,17 +42,10 @@ def _jsonable(obj):
 
 def write_json_atomic(path: Path, obj, *, indent: int | None = None) -> None:
     """Write JSON via a temporary file in the same folder, fsync, then rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(_jsonable(obj), fh, indent=indent, allow_nan=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, tmp.open("w", encoding="utf-8") as fh:
+        json.dump(_jsonable(obj), fh, indent=indent, allow_nan=False)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 class ResultStore:

@@ -11,7 +11,6 @@ static stiffnesses (point force and port pressure) beside ``k_1`` and ``k_1 / et
 from __future__ import annotations
 
 import sys
-
 from typing import TYPE_CHECKING
 
 from reedsim.case import Case

@@ -182,7 +182,9 @@ FEM = [
 FLOW = [
     _s("backend", "effective flow and force areas against lift: 'analytic' (textbook reed "
        "over a port), 'potential' (free-streamline solver), 'navier_stokes' (laminar viscous "
-       "solver). `flow = \"potential\"` in the valve table is shorthand for this key",
+       "solver). `flow = \"potential\"` in the valve table is shorthand for this key; use the "
+       "shorthand or a `[<valve>.flow]` table, not both (TOML forbids a key and a table of "
+       "the same name)",
        "analytic", ("analytic", "potential", "navier_stokes")),
     _s("section", "flow section: 'axisymmetric' (disk over a round port) or 'planar'",
        "axisymmetric", ("axisymmetric", "planar")),

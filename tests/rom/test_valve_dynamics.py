@@ -117,3 +117,34 @@ def test_stop_impact_and_restitution(default_inputs):
     v_ref = v0 * np.cos(w * t_ref)
     assert stop[0, 0] == pytest.approx(t_ref, rel=1e-3)
     assert stop[0, 3] == pytest.approx(v_ref, rel=1e-3)
+
+
+def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):
+    """Closed, adiabatic, leak-free ideal-gas cylinder (both valves sealed): the exact
+    solution is p V^kappa = const. With error control switched off (rtol = 1) the step is the
+    cap, and the error over a revolution falls as h^5 (Dormand-Prince 5(4); its dense output
+    is 4th order, so the fitted order lies between 4.3 and 5.7)."""
+    from reedsim import build
+
+    case = default_case.replace({"cylinder.gas_model": "ideal", "cylinder.heat_transfer": "none",
+                                 "cylinder.piston_gap_m": 0.0})
+    base = build.cycle_inputs(case)
+
+    def sealed(v):
+        x = np.linspace(0, 1e-3, 3)
+        return replace(v, flow=ValveFlow(x, np.zeros(3), np.zeros(3), v.port_area_m2))
+
+    base = replace(base, suction=sealed(base.suction), discharge=sealed(base.discharge))
+    steps, errors = [8.0, 4.0, 2.0, 1.0], []
+    for h in steps:
+        inputs = replace(base, solver=SolverOptions(relative_tolerance=1.0, max_step_deg=h,
+                                                    output_points=360))
+        y, flags = initial_state(inputs)
+        _y, _f, samples, _i = revolution(inputs, y, flags)
+        p = samples[:, 1 + K.A_P]
+        volume = inputs.kinematics.volume_m3(np.radians(np.arange(360.0)))
+        exact = p[0] * (volume[0] / volume) ** inputs.gas.params[12]
+        errors.append(np.max(np.abs(p / exact - 1)))
+    order = np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    assert 4.3 < order < 5.7
+    assert errors[-1] < 1e-8

@@ -320,6 +320,15 @@ def _locate_event(j, g0j, g1j, t, h, rc, flag, g, disc, trace, vp, modes, ft, yd
 
 
 @njit(cache=True)
+def _store(samples, i, t, flag, aux, y):
+    """Sample row i: time, contact flag, the aux vector, the state."""
+    samples[i, 0] = t
+    samples[i, 1] = flag
+    samples[i, 2:2 + N_AUX] = aux
+    samples[i, 2 + N_AUX:] = y
+
+
+@njit(cache=True)
 def integrate(t_end, y0, flag0, g, disc, trace, vp, modes, ft, atol, rtol, hmax, n_out):
     """Integrate from t = 0 to t_end; samples at t_end i / (n_out - 1)."""
     ny = y0.size
@@ -396,10 +405,7 @@ def integrate(t_end, y0, flag0, g, disc, trace, vp, modes, ft, atol, rtol, hmax,
                 break
             _dense(rc, (t_out - t) / h, yd)
             evaluate(t_out, yd, flag, g, disc, trace, vp, modes, ft, yt, aux)
-            samples[next_out, 0] = t_out
-            samples[next_out, 1] = flag
-            samples[next_out, 2:2 + N_AUX] = aux
-            samples[next_out, 2 + N_AUX:] = yd
+            _store(samples, next_out, t_out, flag, aux, yd)
             next_out += 1
         if i_ev < 0:
             t = t + h
@@ -420,10 +426,7 @@ def integrate(t_end, y0, flag0, g, disc, trace, vp, modes, ft, atol, rtol, hmax,
             h = max(h * s_ev, 1e-9 * hmax)
     if next_out == n_out - 1 and t >= t_end * (1 - 1e-12):  # the end point, lost to rounding
         evaluate(t, y, flag, g, disc, trace, vp, modes, ft, yt, aux)
-        samples[next_out, 0] = t_end
-        samples[next_out, 1] = flag
-        samples[next_out, 2:2 + N_AUX] = aux
-        samples[next_out, 2 + N_AUX:] = y
+        _store(samples, next_out, t_end, flag, aux, y)
         next_out += 1
     counters = np.array([n_steps, n_reject, nev, next_out, 1.0 if next_out >= n_out else 0.0])
     return samples[:next_out], ev[:min(nev, ev.shape[0])], counters

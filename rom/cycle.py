@@ -174,21 +174,7 @@ def _trace_table(trace, n=720):
 
 def _valve_rows(v: ValveModel, prescribed, trace, n_trace):
     row = np.zeros(K.N_VP)
-    row[K.VP_N] = len(v.modes)
-    row[K.VP_HASSTOP] = 1.0 if v.stop_lift_m is not None else 0.0
-    row[K.VP_STOP] = v.stop_lift_m or 0.0
-    row[K.VP_ESEAT] = v.seat_restitution
-    row[K.VP_ESTOP] = v.stop_restitution
-    row[K.VP_PRELOAD] = v.preload_n
-    row[K.VP_APORT] = v.port_area_m2
-    row[K.VP_ALEAK] = np.pi * v.port_diameter_m * v.leakage_gap_m
-    row[K.VP_VREST] = v.contact_rest_speed_m_s
-    row[K.VP_NK] = len(v.flow.lift_m)
-    if v.stiction:
-        row[K.VP_STICTION] = 1.0
-        row[K.VP_KSQ] = v.squeeze_film_coefficient()
-        row[K.VP_H0] = v.oil_film_thickness_m
-        row[K.VP_FCAP] = v.stiction_force_cap_n()
+    row[:K.VP_FCAP + 1] = v.kernel_parameters()
     row[K.VP_NPRES] = PRESCRIBED_POINTS if prescribed is not None else 0
     row[K.VP_HASTRACE] = 1.0 if trace is not None else 0.0
     row[K.VP_NTRACE] = n_trace

@@ -249,20 +249,7 @@ def _tables(inp: RigInputs):
 
 def _valve_vector(v: ValveModel, madd: float) -> tuple[np.ndarray, np.ndarray]:
     vp = np.zeros(K.N_V)
-    vp[K.V_N] = len(v.modes)
-    vp[K.V_HASSTOP] = 1.0 if v.stop_lift_m is not None else 0.0
-    vp[K.V_STOP] = v.stop_lift_m or 0.0
-    vp[K.V_ESEAT], vp[K.V_ESTOP] = v.seat_restitution, v.stop_restitution
-    vp[K.V_PRELOAD] = v.preload_n
-    vp[K.V_APORT] = v.port_area_m2
-    vp[K.V_ALEAK] = np.pi * v.port_diameter_m * v.leakage_gap_m
-    vp[K.V_VREST] = v.contact_rest_speed_m_s
-    vp[K.V_NK] = len(v.flow.lift_m)
-    if v.stiction:
-        vp[K.V_STICTION] = 1.0
-        vp[K.V_KSQ] = v.squeeze_film_coefficient()
-        vp[K.V_H0] = v.oil_film_thickness_m
-        vp[K.V_FCAP] = v.stiction_force_cap_n()
+    vp[:K.V_FCAP + 1] = v.kernel_parameters()
     vp[K.V_MADD] = madd
     modes = np.array([[m.omega_rad_s, m.damping_ratio, m.phi_port, m.gamma_port]
                       for m in v.modes])

@@ -21,6 +21,7 @@ from rom.errors import ModelError
 from rom.flow import ValveFlow
 
 BETA1_L = 1.87510407  # first root of cos x cosh x = -1 (Blevins, Table 8-1)
+N_KERNEL_PARAMETERS = 14  # length of ValveModel.kernel_parameters()
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,22 @@ class ValveModel:
             return 0.0
         bracket = ro**4 - ri**4 - (ro**2 - ri**2) ** 2 / np.log(ro / ri)
         return 1.5 * np.pi * self.oil_viscosity_pa_s * bracket
+
+    def kernel_parameters(self) -> np.ndarray:
+        """The valve's contact, flow and stiction scalars in the order both compiled kernels
+        (cycle and rig) use for the head of their valve vector: modes, has-stop, stop lift,
+        seat and stop restitution, preload, port area, leak area, rest speed, flow-table
+        length, stiction flag, squeeze-film coefficient, film thickness, film force cap."""
+        head = np.zeros(N_KERNEL_PARAMETERS)
+        head[:10] = [len(self.modes), 1.0 if self.stop_lift_m is not None else 0.0,
+                     self.stop_lift_m or 0.0, self.seat_restitution, self.stop_restitution,
+                     self.preload_n, self.port_area_m2,
+                     np.pi * self.port_diameter_m * self.leakage_gap_m,
+                     self.contact_rest_speed_m_s, len(self.flow.lift_m)]
+        if self.stiction:
+            head[10:] = [1.0, self.squeeze_film_coefficient(), self.oil_film_thickness_m,
+                         self.stiction_force_cap_n()]
+        return head
 
     def stiction_force_cap_n(self, ambient_pressure_pa: float = 1e5) -> float:
         """Largest film force: the film cannot pull harder than vacuum over the land

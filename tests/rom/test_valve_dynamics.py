@@ -148,3 +148,17 @@ def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):
     order = np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert 4.3 < order < 5.7
     assert errors[-1] < 1e-8
+
+
+def test_both_kernels_share_the_valve_parameter_layout(default_inputs):
+    """ValveModel.kernel_parameters() fills the head of the cycle's and the rig's valve
+    vectors: their index lists must agree entry for entry."""
+    from rom import _rig_kernel as RK
+    from rom.valve import N_KERNEL_PARAMETERS
+
+    cycle = [K.VP_N, K.VP_HASSTOP, K.VP_STOP, K.VP_ESEAT, K.VP_ESTOP, K.VP_PRELOAD, K.VP_APORT,
+             K.VP_ALEAK, K.VP_VREST, K.VP_NK, K.VP_STICTION, K.VP_KSQ, K.VP_H0, K.VP_FCAP]
+    rig = [RK.V_N, RK.V_HASSTOP, RK.V_STOP, RK.V_ESEAT, RK.V_ESTOP, RK.V_PRELOAD, RK.V_APORT,
+           RK.V_ALEAK, RK.V_VREST, RK.V_NK, RK.V_STICTION, RK.V_KSQ, RK.V_H0, RK.V_FCAP]
+    assert cycle == rig == list(range(N_KERNEL_PARAMETERS))
+    assert default_inputs.suction.kernel_parameters().size == N_KERNEL_PARAMETERS

@@ -40,6 +40,17 @@ def print_json(obj) -> None:
     sys.stdout.write(json.dumps(jsonable(obj), indent=2) + "\n")
 
 
+def print_report(report: dict, text, *, as_json: bool) -> None:
+    """Per-valve reports: one JSON object, or each valve's text and the files it wrote."""
+    if as_json:
+        print_json(report)
+        return
+    for name, entry in report.items():
+        sys.stdout.write(text(name, entry))
+        for f in entry.get("files", []):
+            sys.stdout.write(f"  wrote {f}\n")
+
+
 def output_dir(path: str | None) -> Path | None:
     """Create (or check) an output folder; an unwritable one is a clear error."""
     if path is None:

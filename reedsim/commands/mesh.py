@@ -8,7 +8,6 @@ physical tags 1 clamp, 10 plate, 11 port, 12 land) and ``<valve>.vtu``.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,7 +18,7 @@ from reedsim.commands._common import (
     add_case_argument,
     load_case,
     output_dir,
-    print_json,
+    print_report,
 )
 
 if TYPE_CHECKING:  # heavy imports (gmsh) only when a command runs: the CLI starts fast
@@ -110,11 +109,5 @@ def run(args) -> int:
         if out is not None:
             summary["files"] = _write_mesh(mesh, out, name)
         report[name] = summary
-    if args.json:
-        print_json(report)
-    else:
-        for name, s in report.items():
-            sys.stdout.write(_text(name, s))
-            for f in s.get("files", []):
-                sys.stdout.write(f"  wrote {f}\n")
+    print_report(report, _text, as_json=args.json)
     return 0

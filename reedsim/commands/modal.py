@@ -10,7 +10,6 @@ static stiffnesses (point force and port pressure) beside ``k_1`` and ``k_1 / et
 
 from __future__ import annotations
 
-import sys
 from typing import TYPE_CHECKING
 
 from reedsim.case import Case
@@ -19,7 +18,7 @@ from reedsim.commands._common import (
     add_case_argument,
     load_case,
     output_dir,
-    print_json,
+    print_report,
 )
 from reedsim.commands.mesh import mesh_from_valve
 
@@ -113,11 +112,5 @@ def run(args) -> int:
         report[name] = _report(model)
         if out is not None:
             report[name]["files"] = [str(write_modes_vtu(model, out / f"{name}_modes.vtu"))]
-    if args.json:
-        print_json(report)
-    else:
-        for name, r in report.items():
-            sys.stdout.write(_text(name, r))
-            for f in r.get("files", []):
-                sys.stdout.write(f"  wrote {f}\n")
+    print_report(report, _text, as_json=args.json)
     return 0

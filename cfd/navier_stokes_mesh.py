@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 
 logger = logging.getLogger(__name__)
 

@@ -276,6 +276,6 @@ def _json_default(obj):
 
 
 def _write_atomic(path: Path, text: str) -> Path:
-    from geometry.atomic import write_text
+    from reedcore.atomic import write_text
 
     return write_text(path, text)

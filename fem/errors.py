@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 
 
 class FEMError(ReedsimError, ValueError):

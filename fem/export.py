@@ -35,7 +35,7 @@ def write_modes_vtu(model: StructuralModel, path: str | Path) -> Path:
     mesh = meshio.Mesh(pts, [("triangle", fields.triangles)], point_data=data,
                        field_data={f"frequency_hz_mode_{k + 1}": np.array([m.frequency_hz])
                                    for k, m in enumerate(model.modes)})
-    from geometry.atomic import atomic_path
+    from reedcore.atomic import atomic_path
 
     with atomic_path(path, suffix=".vtu") as tmp:
         mesh.write(tmp, file_format="vtu")

@@ -1,14 +1,10 @@
-"""Error hierarchy shared by every stage.
-
-The base lives in the lowest stage so that every stage can subclass it without
-importing a higher one (imports go geometry -> fem, cfd -> rom -> reedsim).
-"""
+"""Errors of the geometry stage."""
 
 from __future__ import annotations
 
+from reedcore.errors import ReedsimError
 
-class ReedsimError(Exception):
-    """Base of every error raised on purpose by reedsim."""
+__all__ = ["GeometryError", "ReedsimError"]  # ReedsimError: alias kept for one release
 
 
 class GeometryError(ReedsimError, ValueError):

@@ -21,7 +21,7 @@ import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from geometry.atomic import write_bytes
+from reedcore.atomic import write_bytes
 from reedsim import __version__
 
 logger = logging.getLogger(__name__)

@@ -20,8 +20,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from geometry.atomic import write_text
-from geometry.errors import ReedsimError
+from reedcore.atomic import write_text
+from reedcore.errors import ReedsimError
 from reedsim.schema import OPTIONAL_SECTIONS, REQUIRED, SECTIONS, VALVES, Key
 
 if sys.version_info >= (3, 11):

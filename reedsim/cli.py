@@ -13,7 +13,7 @@ import logging
 import pkgutil
 import sys
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 from reedsim import __version__, commands
 
 EXIT_USAGE = 2

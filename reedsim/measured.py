@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 
 logger = logging.getLogger(__name__)
 

@@ -37,7 +37,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 from reedsim import __version__
 from reedsim.build import VALVE_NAMES
 from reedsim.cache import StageCache, file_digest, stage_key

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.atomic import atomic_path
+from reedcore.atomic import atomic_path
 
 logger = logging.getLogger(__name__)
 

@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from geometry.atomic import write_text
+from reedcore.atomic import write_text
 from reedsim.case import Case, CaseError, load
 
 VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}

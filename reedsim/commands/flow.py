@@ -94,7 +94,7 @@ def _write_mesh(path, mesh) -> None:
 
     import meshio
 
-    from geometry.atomic import atomic_path
+    from reedcore.atomic import atomic_path
 
     with atomic_path(path, suffix=".vtu") as tmp:
         meshio.write(tmp, mesh, file_format="vtu")

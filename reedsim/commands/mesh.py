@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from geometry.atomic import atomic_path
+from reedcore.atomic import atomic_path
 from reedsim.case import Case
 from reedsim.commands._common import (
     VALVE_CHOICES,

@@ -171,7 +171,7 @@ def plot_rig(result, path: Path) -> None:
 
 
 def _save_figure(fig, path: Path) -> None:
-    from geometry.atomic import atomic_path
+    from reedcore.atomic import atomic_path
 
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=110)

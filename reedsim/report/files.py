@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.atomic import atomic_path, write_bytes
+from reedcore.atomic import atomic_path, write_bytes
 from reedsim import __version__
 from reedsim.build import VALVE_NAMES
 from reedsim.commands._common import jsonable, write_atomic

@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 
 #: format number of the renders (bump to invalidate cached renders)
 RENDER_FORMAT = 4

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.atomic import write_bytes, write_text
+from reedcore.atomic import write_bytes, write_text
 from reedsim.studies.store import _jsonable, write_json_atomic
 
 logger = logging.getLogger(__name__)

@@ -14,7 +14,7 @@ import logging
 import os
 from pathlib import Path
 
-from geometry.atomic import atomic_path
+from reedcore.atomic import atomic_path
 
 logger = logging.getLogger(__name__)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fem import FEMError, PlateMaterial, solve_modes, solve_plate
-from geometry.errors import ReedsimError
+from reedcore.errors import ReedsimError
 from tests.fem.conftest import STEEL, material, square_mesh
 
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from geometry.atomic import atomic_path, write_text
+from reedcore.atomic import atomic_path, write_text
 
 
 def test_success_replaces_and_leaves_no_temporary(tmp_path):

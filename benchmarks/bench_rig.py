@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from reedsim import build
 from reedsim import case as casemod
+from reedsim.pipeline import build
 from rom.identify import identify_response
 from rom.rig import RigInputs, SlottedDisc, pulse_metrics, simulate_rig
 

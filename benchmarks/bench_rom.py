@@ -36,8 +36,8 @@ def _subprocess_seconds(code, env=None):
 
 
 def main() -> None:
-    from reedsim import build
     from reedsim import case as casemod
+    from reedsim.pipeline import build
     from rom.cycle import simulate
 
     case = casemod.load()
@@ -66,7 +66,7 @@ def main() -> None:
         code = ("from reedsim import case, build; from rom.cycle import simulate; "
                 "simulate(build.cycle_inputs(case.load()))")
         figures["one_time_numba_compile_and_run_s"] = _subprocess_seconds(code, env_numba)
-    figures["import_reedsim_build_s"] = _subprocess_seconds("import reedsim.build")
+    figures["import_reedsim_build_s"] = _subprocess_seconds("import reedsim.pipeline.build")
     cli = [sys.executable, "-m", "reedsim.cli", "cycle", "--json"]
     subprocess.run(cli, check=True, stdout=subprocess.DEVNULL)
     times = []

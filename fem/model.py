@@ -1,4 +1,4 @@
-"""Result objects of the plate FEM: the mode table of INTERFACES.md and the bending fields.
+"""Result objects of the plate FEM: the mode table of docs/interfaces.md and the bending fields.
 
 Everything here is plain data (floats, strings, numpy arrays), so a :class:`StructuralModel`
 pickles and hashes cheaply; the scikit-fem basis needed for evaluating fields at arbitrary
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 #: the static port contribution |phi gamma| / omega^2 a mode needs, relative to the largest,
-#: to enter a port-driven valve model (INTERFACES.md, mode table)
+#: to enter a port-driven valve model (docs/interfaces.md, mode table)
 PORT_CONTRIBUTION_RTOL = 0.01
 
 MODE_TYPES = ("bending", "torsion", "other")
@@ -21,7 +21,7 @@ MODE_TYPES = ("bending", "torsion", "other")
 
 @dataclass(frozen=True)
 class Mode:
-    """One mass-normalised plate mode referred to the port (INTERFACES.md, mode table).
+    """One mass-normalised plate mode referred to the port (docs/interfaces.md, mode table).
 
     ``phi_port`` [kg^-1/2] is the mode at the port centre (>= 0; exactly 0 where the mode has a
     nodal line through the port centre, e.g. torsion of a symmetric reed), ``gamma_port``
@@ -99,7 +99,7 @@ class StructuralModel:
 
     def port_modes(self, n: int | None = None) -> tuple[Mode, ...]:
         """The modes that enter a port-driven model (static port contribution above 1 % of the
-        largest, INTERFACES.md), the first ``n`` of them."""
+        largest, docs/interfaces.md), the first ``n`` of them."""
         return tuple(self.modes[i] for i in self.port_mode_indices(n))
 
     # --- stress and strain (delegated to the stored fields) ---------------------------------

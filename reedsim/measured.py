@@ -206,7 +206,7 @@ def compare_lift(model_theta_deg, model_lift_m, measured_theta_deg, measured_lif
 
     The model trace is interpolated (periodic in crank angle) at the measured angles for the
     RMS error; both traces are resampled on one uniform grid of ``grid_points`` per
-    revolution for the events (INTERFACES.md "Events", with the closed threshold above).
+    revolution for the events (docs/interfaces.md "Events", with the closed threshold above).
     Differences are measured minus model; angles in (-180, 180].
     """
     tm, xm = np.asarray(model_theta_deg, float), np.asarray(model_lift_m, float)

@@ -26,11 +26,12 @@ import numpy as np
 from geometry import segments as seg
 from geometry.errors import GeometryError
 from geometry.reed import GEOMETRY_RTOL, Port, ReedGeometry
+from reedcore.units import LENGTH_UNITS_M
 
 logger = logging.getLogger(__name__)
 
 #: metres per unit for the unit names of the case (``[*.reed] file_unit``)
-UNITS_M = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "in": 0.0254, "ft": 0.3048}
+UNITS_M = LENGTH_UNITS_M  # metres per unit (reedcore.units)
 
 
 @dataclass(frozen=True)

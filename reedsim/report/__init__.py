@@ -1,6 +1,8 @@
 """The report stage: report.html (figures embedded), results.json, CSVs, meshes and fields.
 
-:func:`write_outputs` writes everything into one folder (the pipeline's staging folder).
+:func:`run` is ``reedsim run``: the pipeline (:func:`reedsim.pipeline.compute`), then
+:func:`write_outputs` into a staging folder that replaces the output folder in one rename
+(:mod:`reedsim.report.publish`).
 Renders of the meshes, the modes and the flow fields depend only on the cached geometry, FEM
 and flow results and are cached with them; the cycle figures are drawn every run.
 """
@@ -8,17 +10,49 @@ and flow results and are cached with them; the cycle figures are drawn every run
 from __future__ import annotations
 
 import logging
+import shutil
 import time
 from pathlib import Path
 
-from reedsim.build import VALVE_NAMES
-from reedsim.cache import stage_key
-from reedsim.commands._common import write_atomic
+from reedcore.atomic import write_text
+from reedsim import __version__
+from reedsim.case import Case
+from reedsim.case.settings import VALVE_NAMES
+from reedsim.pipeline import Context, NullProgress, PipelineResult, compute
+from reedsim.pipeline.cache import StageCache, stage_key
+from reedsim.report.publish import OUTPUT_MARKER, OutputError, check_target, make_staging, publish
+
+__all__ = ["OUTPUT_MARKER", "REPORT_NAME", "RESULTS_NAME", "OutputError", "run",
+           "write_outputs"]
 
 logger = logging.getLogger(__name__)
 
 REPORT_NAME = "report.html"
 RESULTS_NAME = "results.json"
+
+
+def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
+        progress=None, figures: bool = True) -> PipelineResult:
+    """Run the pipeline and write the report folder ``out_dir`` (all or nothing).
+
+    Everything is written into a staging folder beside ``out_dir`` which then replaces it
+    with a rename; on any error the staging folder is removed and ``out_dir`` is untouched.
+    An existing ``out_dir`` must be empty or an earlier reedsim output.
+    """
+    t_start = time.perf_counter()
+    out = Path(out_dir).absolute()
+    check_target(out)
+    staging = make_staging(out)
+    ctx = Context(cache=cache, progress=progress or NullProgress())
+    try:
+        result = compute(case, ctx=ctx)
+        write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start)
+        (staging / OUTPUT_MARKER).write_text(f"reedsim {__version__}\n", encoding="utf-8")
+        publish(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return PipelineResult(**{**result.__dict__, "records": tuple(ctx.records)})
 
 
 def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
@@ -45,7 +79,7 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     files += [REPORT_NAME, RESULTS_NAME]
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
                         total_seconds=time.perf_counter() - t_start)
-    write_atomic(folder / REPORT_NAME, build_html(data, images))
+    write_text(folder / REPORT_NAME, build_html(data, images))
     ctx.end("report")
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
                         total_seconds=time.perf_counter() - t_start)

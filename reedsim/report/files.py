@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from reedcore.atomic import atomic_path, write_bytes
+from reedcore.atomic import write_text as write_atomic
+from reedcore.jsontools import jsonable
 from reedsim import __version__
-from reedsim.build import VALVE_NAMES
-from reedsim.commands._common import jsonable, write_atomic
-from reedsim.report_text import cycle_traces_csv
+from reedsim.case.settings import VALVE_NAMES
+from reedsim.report.text import cycle_traces_csv
 
 VERSION_PACKAGES = ("numpy", "scipy", "numba", "CoolProp", "scikit-fem", "gmsh", "meshio",
                     "matplotlib", "pyvista", "vtk")
@@ -166,7 +167,7 @@ def write_meshes(result, folder: Path, *, ctx=None) -> list[str]:
     """``<valve>.msh`` (gmsh 2.2) and ``<valve>.vtu`` meshes, ``<valve>_modes.vtu`` shapes.
 
     The file contents depend only on the mesh and the modes, so they are cached with them."""
-    from reedsim.cache import stage_key
+    from reedsim.pipeline.cache import stage_key
 
     names = []
     sub = folder / "meshes"

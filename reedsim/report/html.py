@@ -11,7 +11,7 @@ import base64
 import html
 import math
 
-from reedsim.build import VALVE_NAMES
+from reedsim.case.settings import VALVE_NAMES
 
 SUMMARY_ROWS = (
     ("EER", "eer_btu_per_wh", 1.0, 3, "Btu/(W h)"),

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from reedsim.build import VALVE_NAMES
+from reedsim.case.settings import VALVE_NAMES
 
 logger = logging.getLogger(__name__)
 

@@ -5,11 +5,11 @@ so it takes plain picklable data (:class:`PointTask`, the case as JSON text) and
 plain data (:class:`Outcome`). The stages a point needs (valve structure, flow, cycle inputs)
 come from an *evaluator route* chosen by name (:data:`ROUTES`):
 
-- ``"direct"``: :func:`reedsim.build.cycle_inputs` in memory (beam theory, or the plate FEM
+- ``"direct"``: :func:`reedsim.pipeline.build.cycle_inputs` in memory (beam theory, or the plate FEM
   solved in memory for structure = "plate", and the analytic flow table only);
 - ``"pipeline"``: the valve models of :func:`reedsim.pipeline.case_valves`, which runs the
   geometry, mesh, plate-FEM and flow stages through the on-disk stage cache
-  (:class:`reedsim.cache.StageCache`) for the valves that ask for them, in a cache folder
+  (:class:`reedsim.pipeline.cache.StageCache`) for the valves that ask for them, in a cache folder
   shared by every worker (:class:`CacheSpec`). A geometry sweep computes each distinct
   geometry's FEM and flow once; a speed or ratio sweep (and a rerun) reads them back.
 
@@ -22,7 +22,8 @@ its point (route, per-worker memo hit, and the pipeline's per-stage cache record
 
 Stress per point: the cycle's own peak bending stress over the revolution
 (``peak_bending_stress_pa`` of the valve summary, from the stress per modal coordinate of the
-valve model: beam theory, or the plate FEM's modal stress filled in by :mod:`reedsim.build`)
+valve model: beam theory, or the plate FEM's modal stress filled in by
+:mod:`reedsim.pipeline.build`)
 when the cycle reports it; otherwise a quasi-static estimate at the peak lift:
 
 - structure = "beam" (**beam estimate**): a cantilever with a point load at the port,
@@ -54,11 +55,10 @@ from pathlib import Path
 import numpy as np
 
 from reedsim.case import Case, from_dict
+from reedsim.case.settings import VALVE_NAMES, ValveSettings, cycle_settings, valve_settings
 from reedsim.studies.parameters import StudyError, scale_valve, split_point
 
 logger = logging.getLogger(__name__)
-
-VALVE_NAMES = ("suction", "discharge")
 
 #: cycle figures copied into every row
 CYCLE_QUANTITIES = (
@@ -137,8 +137,8 @@ class CacheSpec:
 
     def context(self):
         """A fresh :class:`reedsim.pipeline.Context` over this cache (or none)."""
-        from reedsim.cache import StageCache
         from reedsim.pipeline import Context
+        from reedsim.pipeline.cache import StageCache
 
         if not self.enabled:
             return Context(cache=None)
@@ -192,44 +192,47 @@ class Stages:
     records: tuple = ()                  # pipeline StageRecord dicts (pipeline route)
 
 
-def beam_stress_per_lift(case: Case, valve: str) -> float:
+def beam_stress_per_lift(vs: ValveSettings) -> float:
     """Beam estimate ``3 E h / (2 a^2)`` [Pa/m] (module docstring)."""
-    sec = getattr(case, f"{valve}_valve")
-    a = sec.port.center_from_clamp_m
-    return 3.0 * sec.material.youngs_modulus_pa * sec.reed.thickness_m / (2.0 * a * a)
+    a = vs.port_center_from_clamp_m
+    return 3.0 * vs.youngs_modulus_pa * vs.reed_thickness_m / (2.0 * a * a)
 
 
-def _limits(case: Case) -> dict:
-    return {v: getattr(case, f"{v}_valve").material.endurance_limit_pa for v in VALVE_NAMES}
+def _valve_settings(case: Case) -> dict[str, ValveSettings]:
+    return {v: valve_settings(case, v) for v in VALVE_NAMES}
+
+
+def _limits(settings: dict[str, ValveSettings]) -> dict:
+    return {v: s.endurance_limit_pa for v, s in settings.items()}
 
 
 def _direct_stages(case: Case, cache: CacheSpec | None = None) -> Stages:
     """The in-memory route (no stage cache; ``cache`` is ignored)."""
-    from reedsim import build
+    from reedsim.pipeline import build
 
+    settings = _valve_settings(case)
     valves, per_lift = {}, {}
-    for v in VALVE_NAMES:
-        sec = getattr(case, f"{v}_valve")
-        if sec.flow.backend != "analytic":
-            raise StudyError(f"{v}_valve.flow.backend = {sec.flow.backend!r}: the direct study "
+    for v, vs in settings.items():
+        if vs.needs_flow_solve:
+            raise StudyError(f"{v}_valve.flow.backend = {vs.flow_backend!r}: the direct study "
                              "route has only the analytic flow; computed flow tables come "
                              "through the pipeline route")
-        if sec.structure == "plate":
+        if vs.needs_plate:
             model = _plate_model(case, v)
-            valves[v] = build.valve_from_case(case, v, structural=model)
+            valves[v] = build.valve_model(vs, structural=model)
             ref = 1e-3
             per_lift[v] = model.static_stress(ref, load="port").von_mises_pa / ref
         else:
-            valves[v] = build.valve_from_case(case, v)
-            per_lift[v] = beam_stress_per_lift(case, v)
-    inputs = build.cycle_inputs(case, suction=valves["suction"], discharge=valves["discharge"])
-    return Stages(inputs, per_lift, _limits(case))
+            valves[v] = build.valve_model(vs)
+            per_lift[v] = beam_stress_per_lift(vs)
+    inputs = build.cycle_inputs_from(cycle_settings(case), suction=valves["suction"],
+                                     discharge=valves["discharge"])
+    return Stages(inputs, per_lift, _limits(settings))
 
 
 def needs_pipeline(case: Case) -> bool:
     """Whether a valve of ``case`` asks for the plate FEM or a computed flow table."""
-    return any(getattr(case, f"{v}_valve").structure == "plate"
-               or getattr(case, f"{v}_valve").flow.backend != "analytic" for v in VALVE_NAMES)
+    return any(s.needs_plate or s.needs_flow_solve for s in _valve_settings(case).values())
 
 
 def route_for(case: Case) -> str:
@@ -237,31 +240,35 @@ def route_for(case: Case) -> str:
     return "pipeline" if needs_pipeline(case) else "direct"
 
 
-def _model_stress_per_lift(case: Case, valve: str, model) -> float:
+def _model_stress_per_lift(vs: ValveSettings, model) -> float:
     """Stress per unit port lift of mode 1 from the valve model (module docstring)."""
     stress = getattr(model, "stress_per_modal_coordinate_pa", None)
     if stress:
         return float(stress[0]) / float(model.modes[0].phi_port)
-    if getattr(case, f"{valve}_valve").structure == "beam":
-        return beam_stress_per_lift(case, valve)
+    if vs.structure == "beam":
+        return beam_stress_per_lift(vs)
     return math.nan
 
 
 def _pipeline_stages(case: Case, cache: CacheSpec | None = None) -> Stages:
     """Valves through the cached pipeline stages (:func:`reedsim.pipeline.case_valves`)."""
-    from reedsim import build, pipeline
+    from reedsim import pipeline
+    from reedsim.pipeline import build
 
     ctx = (cache or CacheSpec()).context()
     valves = pipeline.case_valves(case, ctx=ctx)
-    inputs = build.cycle_inputs(case, suction=valves["suction"], discharge=valves["discharge"])
-    per_lift = {v: _model_stress_per_lift(case, v, valves[v]) for v in VALVE_NAMES}
-    return Stages(inputs, per_lift, _limits(case), tuple(r.to_dict() for r in ctx.records))
+    inputs = build.cycle_inputs_from(cycle_settings(case), suction=valves["suction"],
+                                     discharge=valves["discharge"])
+    settings = _valve_settings(case)
+    per_lift = {v: _model_stress_per_lift(settings[v], valves[v]) for v in VALVE_NAMES}
+    return Stages(inputs, per_lift, _limits(settings), tuple(r.to_dict() for r in ctx.records))
 
 
 def _plate_model(case: Case, valve: str):
-    from reedsim.commands.modal import structural_model_from_valve
+    """The plate FEM of one valve through the pipeline's stages, in memory (no cache)."""
+    from reedsim.pipeline import plate_models
 
-    return structural_model_from_valve(case, f"{valve}_valve")
+    return plate_models(case, (valve,))[valve]
 
 
 #: evaluator routes by name: (case, CacheSpec) -> Stages

@@ -5,7 +5,7 @@ valve ratio to the baseline (``suction_valve.stiffness_ratio``, ``suction_valve.
 as in the reference method's study of performance against k/k0). Case keys change the case
 (and so rebuild structure and flow); ratios change only the cycle's valve model.
 
-Ratios act on every mode of the valve's mode table (INTERFACES.md "Mode table"): with the
+Ratios act on every mode of the valve's mode table (docs/interfaces.md "Mode table"): with the
 port-referred mass ``m = 1 / phi_port^2`` scaled by ``mass_ratio`` and the stiffness
 ``k = omega^2 m`` by ``stiffness_ratio``,
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from reedsim.case import Case, CaseError
-from reedsim.schema import SECTIONS, VALVES
+from reedsim.case.schema import SECTIONS, VALVES
 from rom.valve import ValveModel
 
 RATIO_NAMES = ("stiffness_ratio", "mass_ratio")

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 from reedcore.atomic import atomic_path
+from reedcore.jsontools import jsonable
 
 logger = logging.getLogger(__name__)
 
@@ -26,18 +27,7 @@ def point_key(base_text: str, route: str, evaluator: str, point: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "item") and not hasattr(obj, "__len__"):
-        obj = obj.item()
-    if isinstance(obj, float) and obj != obj:
-        return None
-    if isinstance(obj, float) and obj in (float("inf"), float("-inf")):
-        return None
-    return obj
+_jsonable = jsonable  # one JSON conversion for every writer (reedcore.jsontools)
 
 
 def write_json_atomic(path: Path, obj, *, indent: int | None = None) -> None:

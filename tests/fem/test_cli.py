@@ -29,8 +29,8 @@ def test_modal_json_has_the_mode_table(capsys):
     # first mode of the default discharge tongue against Euler-Bernoulli theory for the
     # equal-area rectangle (rom's "beam" structure): the plate is a few per cent stiffer
     # (plate action, the true tip shape), so 5 % is the bound
-    from reedsim import build
     from reedsim.case import load
+    from reedsim.pipeline import build
 
     beam = build.valve_from_case(load(), "discharge").modes[0].frequency_hz
     assert report["frequencies_hz"][0] == pytest.approx(beam, rel=0.05)

@@ -7,7 +7,7 @@ import json
 import meshio
 
 from reedsim.cli import main
-from reedsim.commands.mesh import geometry_from_valve
+from reedsim.pipeline import geometry_stage
 from tests.geometry.conftest import CAD, SAMPLE_AREA_M2
 
 
@@ -40,7 +40,7 @@ def test_mesh_cad_case(tmp_path, capsys):
     case_file.write_text(text)
     from reedsim.case import load
 
-    g = geometry_from_valve(load(case_file), "suction_valve")
+    g = geometry_stage(load(case_file), valves=("suction",)).valves["suction"]
     assert abs(g.area_m2 / SAMPLE_AREA_M2 - 1) < 1e-9 and g.source_unit == "mm"
     assert main(["mesh", str(case_file), "--valve", "suction", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["suction_valve"]["source_unit"] == "mm"

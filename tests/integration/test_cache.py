@@ -7,7 +7,7 @@ import pickle
 
 import pytest
 
-from reedsim.cache import StageCache, stage_key
+from reedsim.pipeline.cache import StageCache, stage_key
 from tests.integration.conftest import run_cli
 
 CACHED_STAGES = ("geometry", "mesh", "modes", "flow")
@@ -34,7 +34,7 @@ def test_corrupt_entry_is_recomputed_with_a_warning(warm_run, work, caplog):
     assert path.is_file()
     path.write_bytes(path.read_bytes()[:200])          # a truncated entry
     case = work / "coarse_45hz.toml"
-    with caplog.at_level(logging.WARNING, logger="reedsim.cache"):
+    with caplog.at_level(logging.WARNING, logger="reedsim.pipeline.cache"):
         run = run_cli(case, work / "recomputed", warm_run.cache, "--no-figures")
     assert run.code == 0, run.stderr
     assert any(str(path) in r.getMessage() and "recomputing" in r.getMessage()
@@ -69,7 +69,7 @@ def test_cache_roundtrip_and_distrust(tmp_path, caplog):
     # an entry whose header names another key is not trusted (renamed or swapped files)
     other = stage_key("demo", a=2)
     entry.rename(cache.path("demo", other))
-    with caplog.at_level(logging.WARNING, logger="reedsim.cache"):
+    with caplog.at_level(logging.WARNING, logger="reedsim.pipeline.cache"):
         assert cache.load("demo", other) is None
     assert "wrong header" in caplog.text
     # an entry holding the wrong type is not trusted either

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 from pathlib import Path
 
 import meshio
@@ -157,8 +158,8 @@ def test_case_valves_uses_the_cached_stages(cold_run, coarse_case):
     """A case asking for plate structure and potential flow gets the computed route's valves
     (the same cached FEM and flow results)."""
     from reedsim import pipeline
-    from reedsim.cache import StageCache
     from reedsim.case import load
+    from reedsim.pipeline.cache import StageCache
 
     case = load(coarse_case).replace({"suction_valve.structure": "plate",
                                       "suction_valve.flow.backend": "potential"})
@@ -179,7 +180,7 @@ def test_progress_bar_on_a_terminal():
     stage's line with its time and cache state."""
     import time as _time
 
-    from reedsim.commands.run import ProgressBar
+    from reedsim.cli._progress import StageProgress
     from reedsim.pipeline import StageRecord
 
     class Tty(io.StringIO):
@@ -187,7 +188,7 @@ def test_progress_bar_on_a_terminal():
             return True
 
     stream = Tty()
-    bar = ProgressBar(stream, width=10)
+    bar = StageProgress(stream, width=10)
     bar.stage_started("flow", 4)
     for k in range(4):
         _time.sleep(0.11)
@@ -195,4 +196,5 @@ def test_progress_bar_on_a_terminal():
     bar.stage_finished(StageRecord("flow", 0.5, "hit"))
     text = stream.getvalue()
     assert text.count("\r") >= 3 and "suction lift" in text
-    assert text.endswith("[4/8] flow        [##########]    0.5 s cached\n")
+    assert "[4/8] flow" in text and "##########" in text  # the full bar was drawn
+    assert re.search(r"\r\[4/8\] flow +0\.5 s cached\n$", text)  # then the stage's line

@@ -12,10 +12,10 @@ import json
 import numpy as np
 import pytest
 
-from reedsim import build
 from reedsim import case as casemod
 from reedsim.cli import main
 from reedsim.measured import DataFileError, beam_strain_per_lift, compare_lift, read_measured
+from reedsim.pipeline import build
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reedsim import build
 from reedsim import case as casemod
+from reedsim.case.settings import valve_settings
 from reedsim.cli import main
+from reedsim.pipeline import build
 from reedsim.studies import evaluate as ev
 from reedsim.studies.designs import load_study, run_designs
 from reedsim.studies.optimize import optimize, parse_constraint
@@ -110,7 +111,8 @@ def test_geometry_sweep_equals_points_run_one_by_one(case):
         # the quasi-static beam estimate sigma = 3 E h x / (2 a^2) at the peak lift (the
         # fallback, docs/studies.md) agrees with the modal stress to 10 %: a point load at
         # the port versus the first mode's curvature at the clamp (Roark, Table 8.1 case 1a)
-        sigma = ev.beam_stress_per_lift(c, "suction") * out.row["suction_peak_lift_m"]
+        per_lift = ev.beam_stress_per_lift(valve_settings(c, "suction"))
+        sigma = per_lift * out.row["suction_peak_lift_m"]
         assert sigma == pytest.approx(3 * sec.material.youngs_modulus_pa * value
                                       * out.row["suction_peak_lift_m"]
                                       / (2 * sec.port.center_from_clamp_m ** 2), rel=1e-12)

@@ -17,10 +17,11 @@ import math
 
 import pytest
 
-from reedsim import build, pipeline
 from reedsim import case as casemod
-from reedsim.cache import StageCache
+from reedsim import pipeline
 from reedsim.cli import main
+from reedsim.pipeline import build
+from reedsim.pipeline.cache import StageCache
 from reedsim.studies import evaluate as ev
 from reedsim.studies.parameters import parse_sweep
 from reedsim.studies.study import Study

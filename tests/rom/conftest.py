@@ -2,8 +2,8 @@
 
 import pytest
 
-from reedsim import build
 from reedsim import case as casemod
+from reedsim.pipeline import build
 
 
 @pytest.fixture(scope="session")

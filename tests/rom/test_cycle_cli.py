@@ -75,7 +75,7 @@ def test_identified_structure_reproduces_the_beam_valve(default_case):
     valve as the beam model with those values: same cycle."""
     import pytest
 
-    from reedsim import build
+    from reedsim.pipeline import build
     from rom.cycle import simulate
 
     beam = build.valve_from_case(default_case, "suction")

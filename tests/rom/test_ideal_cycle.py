@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from reedsim import build
+from reedsim.pipeline import build
 from rom.cycle import SolverOptions, simulate
 
 

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from reedsim import build
+from reedsim.pipeline import build
 from rom.flow import ValveFlow
 from rom.identify import (
     IdentificationError,

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from reedsim import build
+from reedsim.pipeline import build
 from rom.errors import ModelError
 from rom.flow import ValveFlow
 from rom.rig import (

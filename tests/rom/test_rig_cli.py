@@ -11,9 +11,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from reedsim import build
 from reedsim import case as casemod
 from reedsim.cli import main
+from reedsim.pipeline import build
 from rom.flow import ValveFlow
 from rom.identify import identify_response
 from rom.rig import ConstantOpening, RigInputs, simulate_rig
@@ -68,9 +68,9 @@ def test_rig_identify_round_trip_and_fragment(default_case, tmp_path, capsys):
         "suction_valve.damping_ratio": values["suction_valve"]["damping_ratio"],
         **{f"rig.{k}": val for k, val in values["rig"].items()}})
     assert changed.rig.identified_modal_mass_kg == pytest.approx(v.modal_mass_kg, rel=1e-3)
-    from reedsim.commands.rig import rig_valve
+    from reedsim.case.settings import rig_settings
 
-    on_rig = rig_valve(changed, "suction")
+    on_rig = build.rig_valve(rig_settings(changed), build.valve_from_case(changed, "suction"))
     assert on_rig.modal_mass_kg == pytest.approx(v.modal_mass_kg, rel=1e-3)
     assert on_rig.eta == pytest.approx(v.eta, rel=1e-12)
 

@@ -124,7 +124,7 @@ def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):
     solution is p V^kappa = const. With error control switched off (rtol = 1) the step is the
     cap, and the error over a revolution falls as h^5 (Dormand-Prince 5(4); its dense output
     is 4th order, so the fitted order lies between 4.3 and 5.7)."""
-    from reedsim import build
+    from reedsim.pipeline import build
 
     case = default_case.replace({"cylinder.gas_model": "ideal", "cylinder.heat_transfer": "none",
                                  "cylinder.piston_gap_m": 0.0})

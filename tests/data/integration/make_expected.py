@@ -15,8 +15,8 @@ ROOT = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT))
 
 from reedsim import __version__, pipeline  # noqa: E402
-from reedsim.cache import StageCache  # noqa: E402
 from reedsim.case import load  # noqa: E402
+from reedsim.pipeline.cache import StageCache  # noqa: E402
 from tests.integration.cases import EXPECTED, STEP_REED, write_case  # noqa: E402
 
 KEYS = ("eer_btu_per_wh", "mass_flow_kg_s", "cop", "cooling_capacity_w")

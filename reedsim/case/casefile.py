@@ -1,7 +1,7 @@
 """Load, validate and freeze a case file (TOML, SI units, unit in every key name).
 
 A :class:`Case` is validated once, at load, and is immutable afterwards. Sections are
-frozen dataclasses built from :mod:`reedsim.schema`, so ``case.suction_valve.reed.width_m``
+frozen dataclasses built from :mod:`reedsim.case.schema`, so ``case.suction_valve.reed.width_m``
 reads naturally and ``case.replace({"suction_valve.reed.width_m": 0.009})`` returns a new,
 re-validated case.
 """
@@ -22,7 +22,7 @@ from typing import Any
 
 from reedcore.atomic import write_text
 from reedcore.errors import ReedsimError
-from reedsim.schema import OPTIONAL_SECTIONS, REQUIRED, SECTIONS, VALVES, Key
+from reedsim.case.schema import OPTIONAL_SECTIONS, REQUIRED, SECTIONS, VALVES, Key
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import sys
 
-from reedsim.commands._common import add_case_argument, load_case, output_dir, print_json
-from reedsim.studies.cli_support import (
-    ProgressBar,
+from reedsim.cli._common import add_case_argument, load_case, output_dir, print_json
+from reedsim.cli._progress import PointProgress
+from reedsim.cli._study_args import (
     add_execution_arguments,
     cache_from_args,
     executor_from_args,
@@ -64,7 +64,7 @@ def run(args) -> int:
     case = load_case(args)
     check_against_case(case, params)
     out = output_dir(args.out)
-    progress = None if args.no_progress else ProgressBar("evaluations of this iteration")
+    progress = None if args.no_progress else PointProgress("evaluations of this iteration")
     study = Study(case, out, executor=executor_from_args(args), progress=progress,
                   cache=cache_from_args(args), retry_failed=args.retry_failed)
     with study.executor:

@@ -1,7 +1,7 @@
 """``reedsim mesh [CASE] [--valve suction|discharge] [--out DIR] [--json]``: mesh the reeds.
 
-Translates the case's ``[<valve>.reed]``, ``[<valve>.port]`` and ``[<valve>.mesh]`` into
-:mod:`geometry` calls (the geometry stage never sees the case), meshes each reed, prints nodes,
+Runs the pipeline's geometry and mesh stages (:mod:`reedsim.pipeline.stages`, the same
+translation of the case as ``reedsim run``) for each reed, prints nodes,
 elements, area, minimum angle and tags, and with ``--out`` writes ``<valve>.msh`` (gmsh 2.2,
 physical tags 1 clamp, 10 plate, 11 port, 12 land) and ``<valve>.vtu``.
 """
@@ -12,8 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from reedcore.atomic import atomic_path
-from reedsim.case import Case
-from reedsim.commands._common import (
+from reedsim.cli._common import (
     VALVE_CHOICES,
     add_case_argument,
     load_case,
@@ -22,7 +21,7 @@ from reedsim.commands._common import (
 )
 
 if TYPE_CHECKING:  # heavy imports (gmsh) only when a command runs: the CLI starts fast
-    from geometry import ReedGeometry, ReedMesh
+    from geometry import ReedMesh
 
 NAME = "mesh"
 HELP = "mesh the reed planforms (gmsh) and report nodes, elements, area, quality and tags"
@@ -35,38 +34,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="write <valve>.msh and <valve>.vtu into this folder")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-
-
-def geometry_from_valve(case: Case, valve_name: str) -> ReedGeometry:
-    """The :class:`ReedGeometry` of ``valve_name`` ("suction_valve" or "discharge_valve").
-
-    The port centre is ``(center_from_clamp_m, 0)`` in the reed frame: on the reed axis for
-    parametric shapes, on the line through the middle of the clamped edge for CAD files.
-    """
-    from geometry import Port, read_cad, reed_geometry
-
-    valve = getattr(case, valve_name)
-    reed, port = valve.reed, valve.port
-    p = Port((port.center_from_clamp_m, 0.0), port.diameter_m, port.seat_land_width_m)
-    if reed.shape == "file":
-        clamp = None
-        if reed.clamp_point_1 is not None:
-            clamp = (tuple(reed.clamp_point_1), tuple(reed.clamp_point_2))
-        return read_cad(case.resolve_path(reed.file), unit=reed.file_unit, clamp_line=clamp,
-                        port=p, stop_lift_m=valve.stop_lift_m, thickness_m=reed.thickness_m)
-    return reed_geometry(reed.shape, free_length_m=reed.free_length_m, width_m=reed.width_m,
-                         thickness_m=reed.thickness_m, port=p, stop_lift_m=valve.stop_lift_m,
-                         neck_width_m=reed.neck_width_m, neck_length_m=reed.neck_length_m,
-                         fillet_radius_m=reed.fillet_radius_m)
-
-
-def mesh_from_valve(case: Case, valve_name: str) -> ReedMesh:
-    """Geometry and mesh of one valve, with the case's ``[<valve>.mesh]`` sizes and order."""
-    from geometry import mesh_reed
-
-    m = getattr(case, valve_name).mesh
-    return mesh_reed(geometry_from_valve(case, valve_name), element_size_m=m.element_size_m,
-                     refined_size_m=m.refined_size_m, order=m.order)
 
 
 def _write_mesh(mesh: ReedMesh, out: Path, stem: str) -> list[str]:
@@ -94,13 +61,20 @@ def _text(name: str, s: dict) -> str:
             f"port centre node {s['port_center_node']}\n")
 
 
+def meshes(case, valve: str | None):
+    """The reed meshes of ``valve`` (``None``: both) through the pipeline's stages (no cache)."""
+    from reedsim.pipeline import geometry_stage, mesh_stage
+
+    valves = (valve,) if valve else tuple(VALVE_CHOICES)
+    return mesh_stage(case, geometry_stage(case, valves=valves))
+
+
 def run(args) -> int:
     case = load_case(args)
     out = output_dir(args.out)
-    names = [VALVE_CHOICES[args.valve]] if args.valve else list(VALVE_CHOICES.values())
     report = {}
-    for name in names:
-        mesh = mesh_from_valve(case, name)
+    for valve, mesh in meshes(case, args.valve).valves.items():
+        name = VALVE_CHOICES[valve]
         summary = mesh.summary()
         g = mesh.geometry
         summary.update(source_file=g.source_file, source_unit=g.source_unit,

@@ -25,7 +25,14 @@ from pathlib import Path
 import numpy as np
 
 from reedsim.case import CaseError, load
-from reedsim.commands._common import VALVE_CHOICES, output_dir, print_json, write_atomic
+from reedsim.case.settings import valve_settings
+from reedsim.cli._common import (
+    VALVE_CHOICES,
+    output_dir,
+    print_json,
+    save_figure,
+    write_atomic,
+)
 from reedsim.measured import DataFileError, MeasuredData, beam_strain_per_lift, compare_lift
 
 NAME = "compare"
@@ -77,25 +84,23 @@ def _file_case(case, data: MeasuredData):
 
 
 def _model(case, cache: dict):
-    """The cycle at the case's operating point (cached by case hash)."""
+    """The cycle at the case's operating point, with the case's own valve models (as
+    ``reedsim cycle``: plate FEM and computed flow tables through the cached stages)."""
     key = case.hash()
     if key not in cache:
-        from reedsim import build
+        from reedsim.pipeline import Context, build, case_valves
+        from reedsim.pipeline.cache import StageCache
         from rom.cycle import simulate
 
-        kwargs = {}
-        for valve in VALVE_CHOICES:
-            if getattr(case, VALVE_CHOICES[valve]).structure == "plate":
-                kwargs[valve] = build.valve_from_case(case, valve,
-                                                      structural=_structural(case, valve))
-        cache[key] = simulate(build.cycle_inputs(case, **kwargs))
+        valves = case_valves(case, ctx=Context(cache=StageCache()))
+        cache[key] = simulate(build.cycle_inputs(case, **valves))
     return cache[key]
 
 
 def _structural(case, valve):
-    from reedsim.commands.modal import structural_model_from_valve
+    from reedsim.pipeline import plate_models
 
-    return structural_model_from_valve(case, VALVE_CHOICES[valve])
+    return plate_models(case, (valve,))[valve]
 
 
 def strain_per_lift(case, valve: str, data: MeasuredData, args) -> tuple[float, str]:
@@ -109,10 +114,10 @@ def strain_per_lift(case, valve: str, data: MeasuredData, args) -> tuple[float, 
         raise DataFileError(f"{data.path}: gauge_position_m: expected [x, y] in metres")
     angle = float(data.metadata.get("gauge_angle_deg", args.gauge_angle_deg or 0.0))
     surface = str(data.metadata.get("gauge_surface", "seat"))
-    sec = getattr(case, VALVE_CHOICES[valve])
+    vs = valve_settings(case, valve)
     method = args.strain_model
     if method == "auto":
-        method = "fem" if sec.structure == "plate" else "beam"
+        method = "fem" if vs.needs_plate else "beam"
     if method == "fem":
         model = _structural(case, valve)
         _, per_lift, _ = model.surface_strain((float(pos[0]), float(pos[1])),
@@ -122,8 +127,8 @@ def strain_per_lift(case, valve: str, data: MeasuredData, args) -> tuple[float, 
         raise DataFileError(f"{data.path}: the beam conversion takes a gauge along the reed "
                             "axis on the seat face; use --strain-model fem")
     return beam_strain_per_lift(gauge_from_clamp_m=float(pos[0]),
-                                port_center_m=sec.port.center_from_clamp_m,
-                                thickness_m=sec.reed.thickness_m), "beam"
+                                port_center_m=vs.port_center_from_clamp_m,
+                                thickness_m=vs.reed_thickness_m), "beam"
 
 
 def measured_lifts(case, data: MeasuredData, args) -> dict:
@@ -212,7 +217,6 @@ def plot_overlay(row, th, lift, th_model, lift_model, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from reedsim.commands.rig import _save_figure
 
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(np.mod(th_model, 360.0), lift_model * 1e3, color="tab:blue", lw=1.2, label="model")
@@ -226,7 +230,7 @@ def plot_overlay(row, th, lift, th_model, lift_model, path: Path) -> None:
     ax.set_title(f"{Path(row['file']).name}: RMS error {_fmt(frac, 100)} % of peak")
     ax.legend(loc="upper right")
     fig.tight_layout()
-    _save_figure(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-import time
-
 from reedsim.studies.execute import make_executor
 
 
@@ -55,25 +52,3 @@ def cache_from_args(args):
 def executor_from_args(args):
     check_execution_arguments(args)
     return make_executor(workers=args.workers, scheduler=args.scheduler)
-
-
-class ProgressBar:
-    """A one-line text bar on stderr: ``[#####.....] 12/40 points, 3.1 points/s``."""
-
-    def __init__(self, label: str = "points", *, stream=None, width: int = 30):
-        self.label, self.stream, self.width = label, stream or sys.stderr, width
-        self.t0 = time.perf_counter()
-        self.start_count = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.start_count is None:
-            self.start_count = done
-        frac = done / total if total else 1.0
-        fill = int(round(frac * self.width))
-        dt = time.perf_counter() - self.t0
-        rate = (done - self.start_count) / dt if dt > 0 else 0.0
-        self.stream.write(f"\r[{'#' * fill}{'.' * (self.width - fill)}] {done}/{total} "
-                          f"{self.label}, {rate:.2f}/s")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()

@@ -1,9 +1,11 @@
 """On-disk cache of pipeline stage results (geometry, mesh, modes, flow tables, figures).
 
 Each entry is one pickled stage result, named by the SHA-256 of everything it depends on: the
-stage name, the reedsim version, a per-stage format number, the case fields the stage reads
-and the keys of the stage results it was computed from (so a changed geometry invalidates the
-mesh, the modes and the figures downstream). An entry is written atomically (temporary file,
+stage name, the reedsim version, the stage's code version (a hash of the source of the
+packages it runs, :data:`STAGE_CODE`, so an edited solver never reuses an old result), a
+per-stage format number, the stage's settings (:mod:`reedsim.case.settings`) and the keys of
+the stage results it was computed from (so a changed geometry invalidates the mesh, the
+modes and the figures downstream). An entry is written atomically (temporary file,
 then rename) and starts with a small header repeating its key; an entry that cannot be read,
 has the wrong header or holds an object of the wrong type is recomputed with a warning, never
 trusted.
@@ -14,7 +16,9 @@ tables of :mod:`rom._cache` live beside it), or the folder given with ``reedsim 
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.util
 import json
 import logging
 import pickle
@@ -32,24 +36,42 @@ _MISSING = object()
 
 def default_cache_dir() -> Path:
     """``<rom cache dir>/stages``: ``$REEDSIM_CACHE_DIR/stages`` or ``~/.cache/reedsim/stages``."""
-    from rom._cache import cache_dir
+    from rom._cache import cache_dir  # the rom stage's cache folder (a lower layer)
 
     return cache_dir() / "stages"
 
 
+#: the packages whose source code a stage's results depend on; their hash is in the key
+STAGE_CODE = {
+    "geometry": ("reedcore", "geometry"),
+    "mesh": ("reedcore", "geometry"),
+    "modes": ("reedcore", "geometry", "fem"),
+    "flow": ("reedcore", "geometry", "cfd"),
+}
+#: stages not listed (the report's renders) depend on everything
+ALL_CODE = ("reedcore", "geometry", "fem", "cfd", "rom", "reedsim")
+
+
 def stage_key(stage: str, **parts) -> str:
-    """SHA-256 (hex) of the stage name, the package version and ``parts`` (JSON, sorted)."""
-    payload = {"stage": stage, "reedsim_version": __version__, "parts": parts}
+    """SHA-256 (hex) of the stage name, the package version, the stage's code version and
+    ``parts`` (JSON, sorted)."""
+    payload = {"stage": stage, "reedsim_version": __version__,
+               "code": code_version(STAGE_CODE.get(stage, ALL_CODE)), "parts": parts}
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=_json_default)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def file_digest(path: Path) -> str:
-    """SHA-256 of a file's bytes (CAD inputs are keyed by content, not by name)."""
+@functools.cache
+def code_version(packages: tuple[str, ...]) -> str:
+    """SHA-256 of the Python sources of ``packages`` (paths and contents, in sorted order)."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
+    for name in packages:
+        spec = importlib.util.find_spec(name)
+        roots = list(spec.submodule_search_locations or ()) if spec else []
+        for root in roots:
+            for path in sorted(Path(root).rglob("*.py")):
+                h.update(f"{name}/{path.relative_to(root).as_posix()}\n".encode())
+                h.update(path.read_bytes())
     return h.hexdigest()
 
 

@@ -1,8 +1,8 @@
 """``reedsim modal [CASE] [--valve suction|discharge] [--modes N] [--element E] [--json]
 [--out DIR]``: plate modes of the reeds, referred to the port centre.
 
-Meshes each reed with the case's ``[<valve>.mesh]`` settings (via the ``mesh`` command's
-translation), solves the Kirchhoff plate with ``[<valve>.fem] element`` and ``modes``, and
+Meshes each reed with the case's ``[<valve>.mesh]`` settings (the pipeline's stages, as
+``reedsim run``), solves the Kirchhoff plate with ``[<valve>.fem] element`` and ``modes``, and
 prints per mode the frequency, type, modal mass and stiffness at the port and eta, then the
 static stiffnesses (point force and port pressure) beside ``k_1`` and ``k_1 / eta_1``.
 ``--out`` writes ``<valve>_modes.vtu`` with the mode shapes.
@@ -12,15 +12,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from reedsim.case import Case
-from reedsim.commands._common import (
+from reedsim.cli._common import (
     VALVE_CHOICES,
     add_case_argument,
     load_case,
     output_dir,
     print_report,
 )
-from reedsim.commands.mesh import mesh_from_valve
 
 if TYPE_CHECKING:  # scipy.sparse and the FEM only when a command runs: the CLI starts fast
     from fem import StructuralModel
@@ -45,17 +43,16 @@ def add_arguments(parser) -> None:
                         help="write <valve>_modes.vtu (mode shapes) into this folder")
 
 
-def structural_model_from_valve(case: Case, valve_name: str, *, n_modes: int | None = None,
-                                element: str | None = None) -> StructuralModel:
-    """Mesh and solve one valve's reed with the case's mesh, material and FEM settings."""
-    from fem import solve_modes
+def structural_models(case, valve: str | None, *, n_modes: int | None = None,
+                      element: str | None = None) -> dict:
+    """``{valve: StructuralModel}`` through the pipeline's geometry, mesh and modes stages (the
+    same translation of the case as ``reedsim run``; no cache), with the overrides."""
+    from reedsim.case.settings import modal_settings
+    from reedsim.pipeline import plate_models
 
-    valve = getattr(case, valve_name)
-    mat = valve.material
-    return solve_modes(mesh_from_valve(case, valve_name), youngs_modulus_pa=mat.youngs_modulus_pa,
-                       poisson_ratio=mat.poisson_ratio, density_kg_m3=mat.density_kg_m3,
-                       n_modes=valve.fem.modes if n_modes is None else n_modes,
-                       element=valve.fem.element if element is None else element)
+    valves = (valve,) if valve else tuple(VALVE_CHOICES)
+    settings = {v: modal_settings(case, v, n_modes=n_modes, element=element) for v in valves}
+    return plate_models(case, valves, settings=settings)
 
 
 def _report(model: StructuralModel) -> dict:
@@ -105,10 +102,10 @@ def run(args) -> int:
 
     case = load_case(args)
     out = output_dir(args.out)
-    names = [VALVE_CHOICES[args.valve]] if args.valve else list(VALVE_CHOICES.values())
     report = {}
-    for name in names:
-        model = structural_model_from_valve(case, name, n_modes=args.modes, element=args.element)
+    models = structural_models(case, args.valve, n_modes=args.modes, element=args.element)
+    for valve, model in models.items():
+        name = VALVE_CHOICES[valve]
         report[name] = _report(model)
         if out is not None:
             report[name]["files"] = [str(write_modes_vtu(model, out / f"{name}_modes.vtu"))]

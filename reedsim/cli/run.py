@@ -1,7 +1,7 @@
 """``reedsim run [CASE] [--out DIR] [--quiet] [--log FILE] [--no-cache] [--cache DIR]
 [--no-figures]``: the whole chain, CAD (or parameters) to EER, with a report.
 
-Parses, loads the case and calls :func:`reedsim.pipeline.run`; shows one progress bar per
+Parses, loads the case and calls :func:`reedsim.report.run`; shows one progress bar per
 stage with its elapsed time on stderr, then a short summary on stdout.
 """
 
@@ -12,7 +12,8 @@ import sys
 import time
 from pathlib import Path
 
-from reedsim.commands._common import add_case_argument, load_case
+from reedsim.cli._common import add_case_argument, load_case
+from reedsim.cli._progress import StageProgress
 
 NAME = "run"
 HELP = ("run the whole pipeline (geometry, mesh, plate modes, flow tables, cycle, entitlement) "
@@ -35,54 +36,10 @@ def add_arguments(parser) -> None:
                         help="numeric report only (no rendering, no plots)")
 
 
-class ProgressBar:
-    """One bar per stage on ``stream`` with the elapsed time; plain lines when not a TTY."""
-
-    def __init__(self, stream=None, width: int = 24):
-        from reedsim.pipeline import STAGES
-
-        self.stream = stream or sys.stderr
-        self.width = width
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.stages = STAGES
-        self.name, self.total, self.done, self.t0, self.last = "", 1, 0, 0.0, 0.0
-
-    def _line(self, note: str, seconds: float, tail: str = "") -> str:
-        i = self.stages.index(self.name) + 1 if self.name in self.stages else 0
-        frac = min(self.done / self.total, 1.0) if self.total else 1.0
-        bar = "#" * round(frac * self.width)
-        return (f"[{i}/{len(self.stages)}] {self.name:<11} [{bar:<{self.width}}] "
-                f"{seconds:6.1f} s {tail or note}")
-
-    def stage_started(self, name: str, total: int) -> None:
-        self.name, self.total, self.done = name, max(int(total), 1), 0
-        self.t0 = self.last = time.perf_counter()
-        if self.tty:
-            self._write("\r" + self._line("", 0.0))
-
-    def step(self, note: str = "") -> None:
-        self.done += 1
-        now = time.perf_counter()
-        if self.tty and now - self.last > 0.1:
-            self.last = now
-            self._write("\r\x1b[2K" + self._line(note[:40], now - self.t0))
-
-    def stage_finished(self, record) -> None:
-        self.done = self.total
-        cache = {"hit": "cached", "partial": "partly cached", "miss": "computed",
-                 "off": "computed (no cache)", "n/a": ""}.get(record.cache, record.cache)
-        prefix = "\r\x1b[2K" if self.tty else ""
-        self._write(prefix + self._line("", record.seconds, cache) + "\n")
-
-    def _write(self, text: str) -> None:
-        self.stream.write(text)
-        self.stream.flush()
-
-
 def _open_log(path: str | None):
     if path is None:
         return None
-    from reedsim.pipeline import OutputError
+    from reedsim.report.publish import OutputError
 
     try:
         handler = logging.FileHandler(path, encoding="utf-8")
@@ -100,16 +57,16 @@ def _open_log(path: str | None):
 
 
 def run(args) -> int:
-    from reedsim import pipeline
-    from reedsim.cache import StageCache
+    from reedsim import pipeline, report
+    from reedsim.pipeline.cache import StageCache
 
     handler = _open_log(args.log)
     try:
         case = load_case(args)
         cache = None if args.no_cache else StageCache(Path(args.cache) if args.cache else None)
-        progress = pipeline.NullProgress() if args.quiet else ProgressBar()
+        progress = pipeline.NullProgress() if args.quiet else StageProgress()
         t0 = time.perf_counter()
-        result = pipeline.run(case, args.out, cache=cache, progress=progress,
+        result = report.run(case, args.out, cache=cache, progress=progress,
                               figures=not args.no_figures)
         if not args.quiet:
             s = result.primary.summary()

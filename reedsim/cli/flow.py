@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from reedsim.case import CaseError
-from reedsim.commands._common import (
+from reedsim.cli._common import (
     VALVE_CHOICES,
     add_case_argument,
     load_case,
@@ -21,8 +21,7 @@ from reedsim.commands._common import (
 NAME = "flow"
 HELP = "effective flow and force areas against lift (potential or Navier-Stokes flow)"
 
-#: backend used when the case names the textbook ("analytic") table, which is not a flow solve
-DEFAULT_BACKEND = "potential"
+#: DEFAULT_BACKEND: used when the case names the textbook ("analytic") table, not a flow solve
 
 
 def add_arguments(parser) -> None:
@@ -52,17 +51,17 @@ def _parse_lifts(text: str | None):
 
 
 def run(args) -> int:
-    from cfd import flow_table
+    from reedsim.case.settings import flow_settings
+    from reedsim.pipeline import geometry_stage
+    from reedsim.pipeline.stages import solve_flow
 
     case = load_case(args)
-    valve_name = VALVE_CHOICES[args.valve]
-    valve = getattr(case, valve_name)
-    backend = args.backend or valve.flow.backend
-    if backend == "analytic":
-        backend = DEFAULT_BACKEND
-    section = args.section or valve.flow.section
+    geometry = geometry_stage(case, valves=(args.valve,)).valves[args.valve]
+    settings = flow_settings(case, args.valve, reed_width_m=float(geometry.width_m),
+                             backend=args.backend, section=args.section,
+                             lifts_m=_parse_lifts(args.lifts))
     out = output_dir(args.out)
-    stem = f"flow_{args.valve}_{backend}"
+    stem = f"flow_{args.valve}_{settings.backend}"
     written = []
 
     def on_lift(lift_m, result):
@@ -71,18 +70,15 @@ def run(args) -> int:
             _write_mesh(path, result.fields)
             written.append(str(path))
 
-    table = flow_table(backend, port_diameter_m=valve.port.diameter_m,
-                       reed_width_m=valve.reed.width_m,
-                       seat_land_width_m=valve.port.seat_land_width_m,
-                       lifts_m=_parse_lifts(args.lifts), section=section,
-                       reynolds_number=valve.flow.reynolds_number,
-                       stop_lift_m=valve.stop_lift_m, lift_count=valve.flow.lifts,
-                       fields_callback=on_lift)
+    flow = solve_flow(settings, on_lift=on_lift)
+    table = flow.table
     if out is not None:
         written.insert(0, str(table.to_json(out / f"{stem}_{table.section}.json")))
         written.insert(0, str(table.to_csv(out / f"{stem}_{table.section}.csv")))
     data = table.to_dict()
-    data.update(valve=args.valve, case=case.source, files=written)
+    data.update(valve=args.valve, case=case.source, files=written,
+                reed_width_m=settings.reed_width_m)
+    data["notes"] = list(flow.notes)
     if args.json:
         print_json(data)
     else:

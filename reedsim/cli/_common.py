@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 import tempfile
 from pathlib import Path
 
 from reedcore.atomic import write_text
+from reedcore.jsontools import jsonable
 from reedsim.case import Case, CaseError, load
 
 VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}
@@ -21,19 +21,6 @@ def add_case_argument(parser) -> None:
 
 def load_case(args) -> Case:
     return load(args.case)
-
-
-def jsonable(obj):
-    """Plain JSON types; NaN and inf become null."""
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return jsonable(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def print_json(obj) -> None:
@@ -68,3 +55,11 @@ def output_dir(path: str | None) -> Path | None:
 def write_atomic(path: Path, text: str) -> None:
     """Write a text file via a temporary file and a rename: never half-written."""
     write_text(path, text)
+
+
+def save_figure(fig, path: Path) -> None:
+    """Write a matplotlib figure as PNG, atomically."""
+    from reedcore.atomic import atomic_path
+
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110)

@@ -2,7 +2,7 @@
 
 This table is the contract users and later stages rely on. The unit is in the key
 name (``_m``, ``_pa``, ``_k``, ...). ``docs/case.md`` is generated from it
-(``python -m reedsim.schema``), so the docs and the validator cannot drift apart.
+(``python -m reedsim.case.schema``), so the docs and the validator cannot drift apart.
 
 A key with ``default=REQUIRED`` must be given; ``optional=True`` means it may be
 absent, which is a meaning of its own (``stop_lift_m`` absent: no stop).
@@ -267,7 +267,8 @@ def _markdown() -> str:
     lines = [
         "# Case file reference",
         "",
-        "Generated from `reedsim/schema.py` by `python -m reedsim.schema`; do not edit by hand.",
+        "Generated from `reedsim/case/schema.py` by `python -m reedsim.case.schema`; do not edit",
+        "by hand.",
         "SI units throughout; the unit is in each key's name. `required` keys must be given;",
         "`optional` keys may be absent, which has the meaning stated.",
         "",

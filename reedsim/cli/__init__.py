@@ -1,8 +1,10 @@
 """The ``reedsim`` command line: parse, load the case, call the pipeline, report.
 
-Subcommands live one per module in :mod:`reedsim.commands` and are discovered at start-up,
-so a new command touches one file. Errors raised on purpose (:class:`ReedsimError`) become a
-one-line message on stderr and exit code 2; no traceback.
+Subcommands live one per module in this package (``reedsim/cli/<command>.py``, each with
+``NAME``, ``HELP``, ``add_arguments`` and ``run``) and are discovered at start-up, so a new
+command touches one file; modules whose name starts with ``_`` are helpers. Errors raised on
+purpose (:class:`ReedsimError`) become a one-line message on stderr and exit code 2; no
+traceback.
 """
 
 from __future__ import annotations
@@ -14,15 +16,15 @@ import pkgutil
 import sys
 
 from reedcore.errors import ReedsimError
-from reedsim import __version__, commands
+from reedsim import __version__
 
 EXIT_USAGE = 2
 
 
 def _command_modules():
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
         if not info.name.startswith("_"):
-            yield importlib.import_module(f"reedsim.commands.{info.name}")
+            yield importlib.import_module(f"{__name__}.{info.name}")
 
 
 def build_parser() -> argparse.ArgumentParser:

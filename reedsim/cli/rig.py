@@ -17,18 +17,18 @@ from __future__ import annotations
 import io
 import logging
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from reedsim.case import Case
-from reedsim.commands._common import (
+from reedsim.cli._common import (
     VALVE_CHOICES,
     add_case_argument,
     load_case,
     output_dir,
     print_json,
+    save_figure,
     write_atomic,
 )
 
@@ -91,51 +91,14 @@ def run(args) -> int:
 # simulate
 
 
-def rig_valve(case: Case, valve: str):
-    """The valve model on the rig; rig-identified frequency and mass replace mode 1's."""
-    from reedsim import build
+def rig_inputs(case: Case, *, constant: bool = False, **overrides):
+    """RigInputs from the case's ``[rig]`` section, with optional overrides
+    (:func:`reedsim.case.settings.rig_settings`)."""
+    from reedsim.case.settings import rig_settings
+    from reedsim.pipeline import build
 
-    model = build.valve_from_case(case, valve)
-    rig = case.rig
-    if rig.identified_natural_frequency_hz is None:
-        return model
-    m1 = model.modes[0]
-    phi = m1.phi_port
-    if rig.identified_modal_mass_kg is not None:
-        phi = 1.0 / np.sqrt(rig.identified_modal_mass_kg)
-    mode = replace(m1, frequency_hz=rig.identified_natural_frequency_hz, phi_port=phi,
-                   gamma_port=m1.gamma_port * phi / m1.phi_port)
-    return replace(model, modes=(mode, *model.modes[1:]))
-
-
-def rig_inputs(case: Case, *, valve: str | None = None, supply_pressure_pa=None,
-               pulse_frequency_hz=None, slots=None, constant: bool = False,
-               manifold_volume_m3=None, duration_s=None):
-    """RigInputs from the case's ``[rig]`` section, with optional overrides."""
-    from rom.rig import ConstantOpening, RigInputs, SlottedDisc
-
-    rig = case.rig
-    valve = valve or rig.valve
-
-    def pick(value, default):
-        return default if value is None else value
-
-    if constant or rig.disc == "open":
-        area = rig.open_area_m2 or rig.disc_discharge_coefficient * np.pi * (
-            rig.nozzle_diameter_m / 2) ** 2
-        disc = ConstantOpening(area)
-    else:
-        disc = SlottedDisc(pick(slots, rig.slots), pick(pulse_frequency_hz,
-                                                        rig.pulse_frequency_hz),
-                           rig.slot_width_m, rig.pitch_radius_m, rig.nozzle_diameter_m,
-                           rig.slot_shape, rig.disc_discharge_coefficient)
-    return RigInputs(
-        valve=rig_valve(case, valve),
-        supply_pressure_pa=pick(supply_pressure_pa, rig.supply_pressure_pa), disc=disc,
-        manifold_volume_m3=pick(manifold_volume_m3, rig.manifold_volume_m3), gas=rig.gas,
-        atmospheric_pressure_pa=rig.atmospheric_pressure_pa, temperature_k=rig.temperature_k,
-        manifold_model=rig.manifold_model, oil_added_mass_kg=rig.oil_added_mass_kg,
-        duration_s=pick(duration_s, rig.duration_s), sample_rate_hz=rig.sample_rate_hz)
+    settings = rig_settings(case, constant=constant, **overrides)
+    return build.rig_inputs_from(settings, valve=build.valve_from_case(case, settings.valve))
 
 
 def traces_csv(result) -> str:
@@ -166,15 +129,8 @@ def plot_rig(result, path: Path) -> None:
         ax2.axhline(stop * 1e3, color="tab:blue", ls="--", lw=0.8)
     ax.set_title(f"pressure-pulse rig: {result.inputs.valve.name} valve")
     fig.tight_layout()
-    _save_figure(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
-
-
-def _save_figure(fig, path: Path) -> None:
-    from reedcore.atomic import atomic_path
-
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=110)
 
 
 def _simulate(args) -> int:

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import sys
 
-from reedsim.commands._common import (
+from reedsim.cli._common import (
     add_case_argument,
     load_case,
     output_dir,
     print_json,
     write_atomic,
 )
-from reedsim.report_text import cycle_summary_text, cycle_traces_csv
+from reedsim.report.text import cycle_summary_text, cycle_traces_csv
 
 NAME = "cycle"
 HELP = "compute the periodic steady compressor cycle, EER and valve entitlement"
@@ -29,7 +29,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from reedsim import build
+    from reedsim.pipeline import build
     from rom.cycle import entitlement, simulate
 
     case = load_case(args)
@@ -51,13 +51,15 @@ def run(args) -> int:
 
 def _stage_valves(case, args) -> dict:
     """Valve models from the cached FEM and flow stages when the case asks for them."""
-    sections = (case.suction_valve, case.discharge_valve)
-    if all(s.structure != "plate" and s.flow.backend == "analytic" for s in sections):
+    from reedsim.case.settings import VALVE_NAMES, valve_settings
+
+    settings = [valve_settings(case, v) for v in VALVE_NAMES]
+    if not any(s.needs_plate or s.needs_flow_solve for s in settings):
         return {}
     from pathlib import Path
 
-    from reedsim.cache import StageCache
     from reedsim.pipeline import Context, case_valves
+    from reedsim.pipeline.cache import StageCache
 
     cache = None if args.no_cache else StageCache(Path(args.cache) if args.cache else None)
     return case_valves(case, ctx=Context(cache=cache))

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import sys
 
-from reedsim.commands._common import add_case_argument, load_case, output_dir, print_json
-from reedsim.studies.cli_support import (
-    ProgressBar,
+from reedsim.cli._common import add_case_argument, load_case, output_dir, print_json
+from reedsim.cli._progress import PointProgress
+from reedsim.cli._study_args import (
     add_execution_arguments,
     cache_from_args,
     executor_from_args,
@@ -64,7 +64,7 @@ def run(args) -> int:
 def _study(args, case, out, label="points"):
     from reedsim.studies.study import Study
 
-    progress = None if args.no_progress else ProgressBar(label)
+    progress = None if args.no_progress else PointProgress(label)
     return Study(case, out, executor=executor_from_args(args), progress=progress,
                  cache=cache_from_args(args), retry_failed=args.retry_failed)
 

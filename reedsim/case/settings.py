@@ -1,0 +1,497 @@
+"""The one translation of a validated case into the settings of each stage.
+
+Every stage takes one frozen settings object and nothing else from the case: this module is
+the only place in reedsim that reads case sections (the pipeline, the CLI commands and the
+design studies all call these functions), so a command and the pipeline cannot disagree on
+what a case means. A settings object is both the stage's whole input and, hashed with the
+stage's code version (:func:`reedsim.pipeline.cache.stage_key`), its cache key.
+
+=====================  ============================  ===========================================
+stage                  settings                      built by
+=====================  ============================  ===========================================
+geometry               :class:`GeometrySettings`     :func:`geometry_settings` (case, valve)
+mesh                   :class:`MeshSettings`         :func:`mesh_settings` (case, valve)
+modes (plate FEM)      :class:`ModalSettings`        :func:`modal_settings` (case, valve)
+flow table             :class:`FlowSettings`         :func:`flow_settings` (case, valve, width)
+valve model            :class:`ValveSettings`        :func:`valve_settings` (case, valve)
+cycle                  :class:`CycleSettings`        :func:`cycle_settings` (case)
+pressure-pulse rig     :class:`RigSettings`          :func:`rig_settings` (case, overrides)
+=====================  ============================  ===========================================
+
+Values are SI, as in the case. Paths are resolved against the case file's folder here; files
+the stages read (CAD reeds, pressure traces) are identified by their content hash, not by
+their name, wherever a settings object serves as a cache key.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+from reedsim.case.casefile import Case, CaseError
+
+VALVE_NAMES = ("suction", "discharge")
+#: flow backend of the computed route (and of ``reedsim flow``) when the case says "analytic"
+DEFAULT_COMPUTED_BACKEND = "potential"
+#: top of the flow-table range without a stop, in port diameters (docs/interfaces.md)
+LIFT_RANGE_PORT_DIAMETERS = 0.4
+
+
+def _section(case: Case, valve: str):
+    if valve not in VALVE_NAMES:
+        raise CaseError(f"unknown valve {valve!r}: expected one of {VALVE_NAMES}")
+    return getattr(case, f"{valve}_valve")
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (input files are keyed by content, not by name)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class _Settings:
+    """Shared by every settings class: the plain dict that identifies it (its cache key)."""
+
+    #: fields that locate an input but do not change the result (left out of the key)
+    _not_keyed: tuple[str, ...] = ()
+
+    def key_parts(self) -> dict:
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)
+                if f.name not in self._not_keyed}
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _plain(value):
+    if isinstance(value, _Settings):
+        return value.key_parts()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+# ---------------------------------------------------------------------------------------
+# geometry, mesh, plate modes
+
+
+@dataclass(frozen=True)
+class GeometrySettings(_Settings):
+    """Reed planform, port and stop of one valve (``[<valve>.reed]``, ``[<valve>.port]``).
+
+    ``file`` is the resolved path of a CAD reed (``shape = "file"``); it is not part of the
+    key, ``file_sha256`` (its content) is.
+    """
+
+    valve: str
+    shape: str
+    thickness_m: float
+    port_center_from_clamp_m: float
+    port_diameter_m: float
+    seat_land_width_m: float
+    stop_lift_m: float | None = None
+    free_length_m: float | None = None
+    width_m: float | None = None
+    neck_width_m: float | None = None
+    neck_length_m: float | None = None
+    fillet_radius_m: float | None = None
+    file: str | None = None
+    file_sha256: str | None = None
+    file_unit: str | None = None
+    clamp_line: tuple | None = None
+
+    _not_keyed = ("file",)
+
+    @property
+    def from_cad(self) -> bool:
+        return self.shape == "file"
+
+
+def geometry_settings(case: Case, valve: str) -> GeometrySettings:
+    """The geometry stage's input for ``valve``; a CAD file that cannot be read is a
+    :class:`CaseError` naming the key and the path."""
+    sec = _section(case, valve)
+    reed, port = sec.reed, sec.port
+    common = dict(valve=valve, shape=reed.shape, thickness_m=reed.thickness_m,
+                  port_center_from_clamp_m=port.center_from_clamp_m,
+                  port_diameter_m=port.diameter_m, seat_land_width_m=port.seat_land_width_m,
+                  stop_lift_m=sec.stop_lift_m)
+    if reed.shape != "file":
+        return GeometrySettings(**common, free_length_m=reed.free_length_m,
+                                width_m=reed.width_m, neck_width_m=reed.neck_width_m,
+                                neck_length_m=reed.neck_length_m,
+                                fillet_radius_m=reed.fillet_radius_m)
+    path = case.resolve_path(reed.file or "")
+    where = f"{case.source}: {valve}_valve.reed.file = {reed.file!r}"
+    if not path.is_file():
+        raise CaseError(f"{where}: no such file ({path})")
+    try:
+        digest = file_digest(path)
+    except OSError as exc:
+        raise CaseError(f"{where}: cannot read {path} ({exc.strerror})") from None
+    clamp = None
+    if reed.clamp_point_1 is not None:
+        clamp = (tuple(reed.clamp_point_1), tuple(reed.clamp_point_2))
+    return GeometrySettings(**common, file=str(path), file_sha256=digest,
+                            file_unit=reed.file_unit, clamp_line=clamp)
+
+
+@dataclass(frozen=True)
+class MeshSettings(_Settings):
+    """Triangle sizes and order of one reed mesh (``[<valve>.mesh]``)."""
+
+    element_size_m: float
+    refined_size_m: float
+    order: int
+
+
+def mesh_settings(case: Case, valve: str) -> MeshSettings:
+    m = _section(case, valve).mesh
+    return MeshSettings(m.element_size_m, m.refined_size_m, m.order)
+
+
+@dataclass(frozen=True)
+class ModalSettings(_Settings):
+    """Material and element of the plate FEM of one reed (``[<valve>.material]``,
+    ``[<valve>.fem]``)."""
+
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    density_kg_m3: float
+    n_modes: int
+    element: str
+
+
+def modal_settings(case: Case, valve: str, *, n_modes: int | None = None,
+                   element: str | None = None) -> ModalSettings:
+    """``n_modes``, ``element``: overrides (``reedsim modal --modes/--element``)."""
+    sec = _section(case, valve)
+    mat = sec.material
+    return ModalSettings(mat.youngs_modulus_pa, mat.poisson_ratio, mat.density_kg_m3,
+                         sec.fem.modes if n_modes is None else n_modes,
+                         sec.fem.element if element is None else element)
+
+
+# ---------------------------------------------------------------------------------------
+# flow tables
+
+
+@dataclass(frozen=True)
+class FlowSettings(_Settings):
+    """What one flow table is computed from (``[<valve>.flow]``, the port and the reed width).
+
+    The key holds what the flow solve reads, not the whole geometry: a longer or thicker
+    reed reuses its table. ``reynolds_number`` is in the key for every backend (inviscid ones
+    ignore it), so the registry is consulted only when a table is computed.
+    """
+
+    backend: str
+    section: str
+    port_diameter_m: float
+    reed_width_m: float
+    seat_land_width_m: float
+    stop_lift_m: float | None
+    lift_count: int
+    reynolds_number: float
+    lifts_m: tuple[float, ...] | None = None
+
+
+def flow_backend(case: Case, valve: str) -> str:
+    """The computed flow backend of ``valve``: the case's, or ``potential`` for ``analytic``."""
+    backend = _section(case, valve).flow.backend
+    return DEFAULT_COMPUTED_BACKEND if backend == "analytic" else backend
+
+
+def flow_settings(case: Case, valve: str, *, reed_width_m: float, backend: str | None = None,
+                  section: str | None = None,
+                  lifts_m: tuple[float, ...] | None = None) -> FlowSettings:
+    """The flow stage's input for ``valve``.
+
+    ``reed_width_m`` comes from the reed geometry (the geometry stage's result), so a CAD reed
+    has one too; ``backend``, ``section``, ``lifts_m``: overrides (``reedsim flow``).
+    """
+    sec = _section(case, valve)
+    if reed_width_m is None or not math.isfinite(reed_width_m) or reed_width_m <= 0:
+        raise CaseError(f"{case.source}: {valve}_valve: reed width {reed_width_m!r} of the "
+                        "geometry: expected a number > 0")
+    if backend == "analytic":
+        backend = None
+    return FlowSettings(
+        backend=backend or flow_backend(case, valve), section=section or sec.flow.section,
+        port_diameter_m=sec.port.diameter_m, reed_width_m=float(reed_width_m),
+        seat_land_width_m=sec.port.seat_land_width_m, stop_lift_m=sec.stop_lift_m,
+        lift_count=sec.flow.lifts, reynolds_number=sec.flow.reynolds_number,
+        lifts_m=None if lifts_m is None else tuple(float(x) for x in lifts_m))
+
+
+# ---------------------------------------------------------------------------------------
+# valve model
+
+
+@dataclass(frozen=True)
+class BeamSettings(_Settings):
+    """A parametric reed as an Euler-Bernoulli cantilever (``structure = "beam"``, and the
+    port-mean factor and stress per lift of an identified valve)."""
+
+    free_length_m: float
+    width_m: float
+    thickness_m: float
+    youngs_modulus_pa: float
+    density_kg_m3: float
+    port_center_m: float
+    port_diameter_m: float
+    shape: str
+
+
+@dataclass(frozen=True)
+class ValveSettings(_Settings):
+    """Everything of ``[<valve>]`` the valve model reads besides its modes and flow table."""
+
+    name: str
+    structure: str
+    flow_backend: str                 # the case's, "analytic" included
+    n_modes: int
+    damping_ratio: float
+    port_diameter_m: float
+    port_center_from_clamp_m: float
+    seat_land_width_m: float
+    stop_lift_m: float | None
+    max_lift_m: float                 # top of the flow-table range
+    preload_n: float
+    seat_restitution: float
+    stop_restitution: float
+    contact_rest_speed_m_s: float
+    leakage_gap_m: float
+    stiction: bool
+    oil_viscosity_pa_s: float
+    oil_film_thickness_m: float
+    endurance_limit_pa: float
+    youngs_modulus_pa: float
+    reed_thickness_m: float
+    from_cad: bool
+    beam: BeamSettings | None = None  # None for a CAD reed
+    identified_natural_frequency_hz: float | None = None
+    identified_modal_mass_kg: float | None = None
+
+    @property
+    def needs_plate(self) -> bool:
+        return self.structure == "plate"
+
+    @property
+    def needs_flow_solve(self) -> bool:
+        return self.flow_backend != "analytic"
+
+
+def max_lift_m(case: Case, valve: str) -> float:
+    """Top of the flow-table range: the stop, or 0.4 port diameters without one."""
+    sec = _section(case, valve)
+    return sec.stop_lift_m or LIFT_RANGE_PORT_DIAMETERS * sec.port.diameter_m
+
+
+def valve_settings(case: Case, valve: str) -> ValveSettings:
+    sec = _section(case, valve)
+    reed, mat, port = sec.reed, sec.material, sec.port
+    beam = None
+    if reed.shape != "file":
+        beam = BeamSettings(reed.free_length_m, reed.width_m, reed.thickness_m,
+                            mat.youngs_modulus_pa, mat.density_kg_m3, port.center_from_clamp_m,
+                            port.diameter_m, reed.shape)
+    return ValveSettings(
+        name=valve, structure=sec.structure, flow_backend=sec.flow.backend, n_modes=sec.modes,
+        damping_ratio=sec.damping_ratio, port_diameter_m=port.diameter_m,
+        port_center_from_clamp_m=port.center_from_clamp_m,
+        seat_land_width_m=port.seat_land_width_m, stop_lift_m=sec.stop_lift_m,
+        max_lift_m=max_lift_m(case, valve), preload_n=sec.preload_n,
+        seat_restitution=sec.seat_restitution, stop_restitution=sec.stop_restitution,
+        contact_rest_speed_m_s=sec.contact_rest_speed_m_s, leakage_gap_m=sec.leakage_gap_m,
+        stiction=sec.stiction == "squeeze_film", oil_viscosity_pa_s=sec.oil_viscosity_pa_s,
+        oil_film_thickness_m=sec.oil_film_thickness_m,
+        endurance_limit_pa=mat.endurance_limit_pa, youngs_modulus_pa=mat.youngs_modulus_pa,
+        reed_thickness_m=reed.thickness_m, from_cad=reed.shape == "file", beam=beam,
+        identified_natural_frequency_hz=sec.identified_natural_frequency_hz,
+        identified_modal_mass_kg=sec.identified_modal_mass_kg)
+
+
+# ---------------------------------------------------------------------------------------
+# cycle
+
+
+@dataclass(frozen=True)
+class GasSettings(_Settings):
+    """Refrigerant and rating point of the cylinder gas model."""
+
+    kind: str
+    refrigerant: str
+    evaporating_temperature_k: float
+    condensing_temperature_k: float
+    suction_temperature_k: float
+    liquid_temperature_k: float
+    inlet_temperature_k: float
+    polytropic_exponent: float
+
+
+@dataclass(frozen=True)
+class PlenumSettings(_Settings):
+    volume_m3: float
+    line_diameter_m: float
+    line_length_m: float
+    loss_coefficient: float
+
+
+@dataclass(frozen=True)
+class PressureTrace(_Settings):
+    """A measured line pressure against crank angle, read from the case's CSV."""
+
+    file: str
+    crank_angle_deg: tuple[float, ...]
+    pressure_pa: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class CycleSettings(_Settings):
+    """The compressor, cylinder, lines, operating point and solver of the cycle."""
+
+    bore_m: float
+    stroke_m: float
+    connecting_rod_m: float
+    clearance_volume_m3: float
+    speed_hz: float
+    gas: GasSettings
+    mechanical_efficiency: float
+    motor_efficiency: float
+    heat_transfer: bool
+    wall_temperature_k: float
+    piston_gap_m: float
+    piston_length_m: float
+    suction_plenum: PlenumSettings | None
+    discharge_plenum: PlenumSettings | None
+    suction_pressure_trace: PressureTrace | None
+    discharge_pressure_trace: PressureTrace | None
+    periodic_tolerance: float
+    max_cycles: int
+    relative_tolerance: float
+    max_step_deg: float
+    output_points: int
+
+
+def inlet_temperature_k(case: Case) -> float:
+    """Cylinder-inlet gas temperature after suction heating (effectiveness model)."""
+    op, sh = case.operating_point, case.suction_heating
+    return op.suction_temperature_k + sh.effectiveness * (
+        sh.shell_temperature_k - op.suction_temperature_k)
+
+
+def gas_settings(case: Case, *, kind: str | None = None) -> GasSettings:
+    op, cyl = case.operating_point, case.cylinder
+    return GasSettings(kind or cyl.gas_model, op.refrigerant, op.evaporating_temperature_k,
+                       op.condensing_temperature_k, op.suction_temperature_k,
+                       op.liquid_temperature_k, inlet_temperature_k(case),
+                       cyl.polytropic_exponent)
+
+
+def _plenum(case: Case, line: str) -> PlenumSettings | None:
+    sec = getattr(case, line)
+    if sec.plenum_volume_m3 is None:
+        return None
+    return PlenumSettings(sec.plenum_volume_m3, sec.line_diameter_m, sec.line_length_m,
+                          sec.loss_coefficient)
+
+
+def read_pressure_trace(case: Case, line: str) -> PressureTrace | None:
+    """The CSV named by ``[<line>] pressure_trace_file`` (columns crank_angle_deg,
+    pressure_pa), checked; ``None`` when the key is absent."""
+    name = getattr(case, line).pressure_trace_file
+    if name is None:
+        return None
+    path = case.resolve_path(name)
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except OSError as exc:
+        raise CaseError(f"{path}: cannot read pressure trace ({exc.strerror})") from None
+    if not rows or not {"crank_angle_deg", "pressure_pa"} <= set(rows[0]):
+        raise CaseError(f"{path}: expected CSV columns crank_angle_deg, pressure_pa")
+    try:
+        deg = tuple(float(r["crank_angle_deg"]) for r in rows)
+        p = tuple(float(r["pressure_pa"]) for r in rows)
+    except (TypeError, ValueError):
+        raise CaseError(f"{path}: non-numeric value in crank_angle_deg or pressure_pa") from None
+    increasing = all(b > a for a, b in zip(deg, deg[1:], strict=False))
+    if (len(deg) < 4 or not increasing or any(x <= 0 for x in p)
+            or not all(math.isfinite(x) for x in p)):
+        raise CaseError(f"{path}: expected >= 4 rows, increasing crank angles, pressures > 0")
+    return PressureTrace(str(path), deg, p)
+
+
+def cycle_settings(case: Case) -> CycleSettings:
+    comp, cyl, sol = case.compressor, case.cylinder, case.solver
+    return CycleSettings(
+        bore_m=comp.bore_m, stroke_m=comp.stroke_m, connecting_rod_m=comp.connecting_rod_m,
+        clearance_volume_m3=comp.clearance_volume_m3, speed_hz=case.operating_point.speed_hz,
+        gas=gas_settings(case), mechanical_efficiency=comp.mechanical_efficiency,
+        motor_efficiency=comp.motor_efficiency, heat_transfer=cyl.heat_transfer == "adair",
+        wall_temperature_k=cyl.wall_temperature_k, piston_gap_m=cyl.piston_gap_m,
+        piston_length_m=cyl.piston_length_m,
+        suction_plenum=_plenum(case, "suction_line"),
+        discharge_plenum=_plenum(case, "discharge_line"),
+        suction_pressure_trace=read_pressure_trace(case, "suction_line"),
+        discharge_pressure_trace=read_pressure_trace(case, "discharge_line"),
+        periodic_tolerance=sol.periodic_tolerance, max_cycles=sol.max_cycles,
+        relative_tolerance=sol.relative_tolerance, max_step_deg=sol.max_step_deg,
+        output_points=sol.output_points)
+
+
+# ---------------------------------------------------------------------------------------
+# pressure-pulse rig
+
+
+@dataclass(frozen=True)
+class RigSettings(_Settings):
+    """The rig of ``[rig]`` (Bhakta et al. 2012, sec. 4.2), overrides applied."""
+
+    valve: str
+    gas: str
+    supply_pressure_pa: float
+    atmospheric_pressure_pa: float
+    temperature_k: float
+    disc: str                          # "slotted" or "open"
+    pulse_frequency_hz: float
+    slots: int
+    slot_shape: str
+    slot_width_m: float
+    pitch_radius_m: float
+    nozzle_diameter_m: float
+    disc_discharge_coefficient: float
+    open_area_m2: float | None
+    manifold_volume_m3: float
+    manifold_model: str
+    oil_added_mass_kg: float
+    duration_s: float
+    sample_rate_hz: float
+    identified_natural_frequency_hz: float | None
+    identified_modal_mass_kg: float | None
+
+
+#: rig settings a command-line flag may override
+RIG_OVERRIDES = ("valve", "supply_pressure_pa", "pulse_frequency_hz", "slots",
+                 "manifold_volume_m3", "duration_s")
+
+
+def rig_settings(case: Case, *, constant: bool = False, **overrides) -> RigSettings:
+    """``[rig]`` with ``overrides`` (``None`` values ignored); ``constant``: the disc stands
+    open (constant supply, ``reedsim rig simulate --constant``)."""
+    unknown = set(overrides) - set(RIG_OVERRIDES)
+    if unknown:
+        raise CaseError(f"rig: cannot override {sorted(unknown)} (known: {RIG_OVERRIDES})")
+    rig = case.rig
+    settings = RigSettings(**{f.name: getattr(rig, f.name) for f in fields(RigSettings)})
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    if constant:
+        changes["disc"] = "open"
+    return replace(settings, **changes)

@@ -1,0 +1,462 @@
+"""The stages from CAD or parameters to EER, each cached; :func:`compute` chains them.
+
+Stages (each takes its settings, :mod:`reedsim.case.settings`, and the previous stage's
+result, and returns its own typed result)::
+
+    geometry_stage(case)                  -> Geometries   per valve geometry.ReedGeometry
+    mesh_stage(case, geometries)          -> Meshes       per valve geometry.ReedMesh
+    modes_stage(case, meshes)             -> Modes        per valve fem.StructuralModel
+    flow_stage(case, geometries)          -> Flows        per valve FlowResult (cfd.FlowTable)
+    valves_stage(case, modes, flows)      -> Valves       per route and valve rom ValveModel
+    cycle_stage(case, valves)             -> Cycles       per route rom.cycle.CycleResult
+    entitlement_stage(cycles)             -> Entitlements per route rom.cycle.Entitlement
+
+Geometry, mesh, modes and flow tables are cached (:mod:`reedsim.pipeline.cache`), keyed by
+their settings, the keys of the results they were computed from, the package version and
+their code version; so a run that changes only operating-point, compressor or cylinder
+values recomputes only the cycle, the entitlement and the report.
+
+Two routes are computed (docs/pipeline.md):
+
+* ``computed``: plate FEM modes and the flow table of the case's flow backend, ``potential``
+  when the case says ``analytic`` (the headline result of ``reedsim run``);
+* ``analytic``: the case's own structure (beam theory by default) with the analytic flow table:
+  the model of ``reedsim cycle``.
+
+The report folder of ``reedsim run`` is written by :func:`reedsim.report.run`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from reedcore.errors import ReedsimError
+from reedsim.case import Case
+from reedsim.case import settings as cs
+from reedsim.case.settings import DEFAULT_COMPUTED_BACKEND, VALVE_NAMES
+from reedsim.pipeline.cache import stage_key
+from reedsim.pipeline.context import Context, StageRecord
+
+if TYPE_CHECKING:
+    from cfd.table import FlowTable
+    from fem import StructuralModel
+    from geometry import ReedGeometry, ReedMesh
+    from rom.cycle import CycleResult, Entitlement
+    from rom.valve import ValveModel
+
+__all__ = ["DEFAULT_COMPUTED_BACKEND", "PRIMARY_ROUTE", "ROUTES", "STAGES", "Cycles",
+           "Entitlements", "FlowResult", "Flows", "Geometries", "Meshes", "Modes",
+           "PipelineError", "PipelineResult", "Valves", "case_valves", "compute", "cycle_stage",
+           "entitlement_stage", "flow_stage", "geometry_stage", "mesh_stage", "modes_stage",
+           "plate_models", "solve_flow", "valves_stage"]
+
+ROUTES = ("computed", "analytic")
+PRIMARY_ROUTE = "computed"
+#: bumped when a stage's result format changes (invalidates that stage's cache entries)
+STAGE_FORMATS = {"geometry": 2, "mesh": 2, "modes": 2, "flow": 3}
+#: names of the stages, in order, as shown by the progress bar and the provenance
+STAGES = ("geometry", "mesh", "modes", "flow", "valves", "cycle", "entitlement", "report")
+STRUCTURE_WORDS = {"beam": "beam theory", "plate": "plate FEM",
+                   "identified": "identified mode (rig)"}
+
+
+class PipelineError(ReedsimError, RuntimeError):
+    """The pipeline could not run to the end (the message names the stage and the cause)."""
+
+
+def _per_valve(ctx: Context, stage: str, keys: Mapping[str, str],
+               compute: Callable[[str], object], kind, *,
+               steps: Callable[[str], int] | None = None):
+    """The cached loop of a per-valve stage: ``{valve: result}`` for the valves of ``keys``,
+    between the stage's start and end records.
+
+    ``compute(valve)`` runs on a miss; ``steps(valve)`` is the number of progress steps a
+    valve stands for (1 by default; a computed valve reports its own, a cached one here)."""
+    ctx.begin(stage, len(keys) if steps is None else sum(steps(v) for v in keys))
+    values = {}
+    for valve, key in keys.items():
+        values[valve] = ctx.cached(stage, valve, key, lambda v=valve: compute(v), kind)
+        if steps is None:
+            ctx.progress.step(valve)
+        elif ctx.state(valve) == "hit":
+            for _ in range(steps(valve)):
+                ctx.progress.step(f"{valve} (cached)")
+    ctx.end(stage)
+    return values
+
+
+# ---------------------------------------------------------------------------------------
+# geometry, mesh, plate modes
+
+
+@dataclass(frozen=True)
+class Geometries:
+    """Reed geometry per valve and the cache key each was stored under."""
+
+    valves: Mapping[str, ReedGeometry]
+    keys: Mapping[str, str]
+
+
+def geometry_key(settings: cs.GeometrySettings) -> str:
+    return stage_key("geometry", settings=settings.key_parts(),
+                     format=STAGE_FORMATS["geometry"])
+
+
+def build_geometry(settings: cs.GeometrySettings) -> ReedGeometry:
+    """The :class:`ReedGeometry` of one valve's settings.
+
+    The port centre is ``(port_center_from_clamp_m, 0)`` in the reed frame: on the reed axis
+    for parametric shapes, on the line through the middle of the clamped edge for CAD files.
+    """
+    from geometry import Port, read_cad, reed_geometry
+
+    s = settings
+    port = Port((s.port_center_from_clamp_m, 0.0), s.port_diameter_m, s.seat_land_width_m)
+    if s.from_cad:
+        return read_cad(s.file, unit=s.file_unit, clamp_line=s.clamp_line, port=port,
+                        stop_lift_m=s.stop_lift_m, thickness_m=s.thickness_m)
+    return reed_geometry(s.shape, free_length_m=s.free_length_m, width_m=s.width_m,
+                         thickness_m=s.thickness_m, port=port, stop_lift_m=s.stop_lift_m,
+                         neck_width_m=s.neck_width_m, neck_length_m=s.neck_length_m,
+                         fillet_radius_m=s.fillet_radius_m)
+
+
+def geometry_stage(case: Case, *, ctx: Context | None = None,
+                   valves: tuple[str, ...] = VALVE_NAMES) -> Geometries:
+    """Reed planform, port and stop of each valve, from parameters or the CAD file."""
+    from geometry import ReedGeometry
+
+    ctx = ctx or Context()
+    settings = {v: cs.geometry_settings(case, v) for v in valves}
+    keys = {v: geometry_key(s) for v, s in settings.items()}
+    values = _per_valve(ctx, "geometry", keys, lambda v: build_geometry(settings[v]),
+                        ReedGeometry)
+    return Geometries(values, keys)
+
+
+@dataclass(frozen=True)
+class Meshes:
+    valves: Mapping[str, ReedMesh]
+    keys: Mapping[str, str]
+    geometries: Geometries
+
+
+def build_mesh(geometry: ReedGeometry, settings: cs.MeshSettings) -> ReedMesh:
+    from geometry import mesh_reed
+
+    return mesh_reed(geometry, element_size_m=settings.element_size_m,
+                     refined_size_m=settings.refined_size_m, order=settings.order)
+
+
+def mesh_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None) -> Meshes:
+    """Tagged triangle mesh of each reed with the case's ``[<valve>.mesh]`` sizes and order."""
+    from geometry import ReedMesh
+
+    ctx = ctx or Context()
+    settings = {v: cs.mesh_settings(case, v) for v in geometries.valves}
+    keys = {v: stage_key("mesh", geometry=geometries.keys[v], settings=s.key_parts(),
+                         format=STAGE_FORMATS["mesh"]) for v, s in settings.items()}
+    values = _per_valve(ctx, "mesh", keys,
+                        lambda v: build_mesh(geometries.valves[v], settings[v]), ReedMesh)
+    return Meshes(values, keys, geometries)
+
+
+@dataclass(frozen=True)
+class Modes:
+    valves: Mapping[str, StructuralModel]
+    keys: Mapping[str, str]
+    meshes: Meshes
+
+
+def solve_plate(mesh: ReedMesh, settings: cs.ModalSettings) -> StructuralModel:
+    from fem import solve_modes
+
+    return solve_modes(mesh, youngs_modulus_pa=settings.youngs_modulus_pa,
+                       poisson_ratio=settings.poisson_ratio,
+                       density_kg_m3=settings.density_kg_m3, n_modes=settings.n_modes,
+                       element=settings.element)
+
+
+def modes_stage(case: Case, meshes: Meshes, *, ctx: Context | None = None,
+                settings: Mapping[str, cs.ModalSettings] | None = None) -> Modes:
+    """Plate FEM modes of each reed (material and ``[<valve>.fem]`` of the case, or the
+    given ``settings`` per valve)."""
+    from fem import StructuralModel
+
+    ctx = ctx or Context()
+    settings = settings or {v: cs.modal_settings(case, v) for v in meshes.valves}
+    keys = {v: stage_key("modes", mesh=meshes.keys[v], settings=settings[v].key_parts(),
+                         format=STAGE_FORMATS["modes"]) for v in meshes.valves}
+    values = _per_valve(ctx, "modes", keys,
+                        lambda v: solve_plate(meshes.valves[v], settings[v]), StructuralModel)
+    return Modes(values, keys, meshes)
+
+
+def plate_models(case: Case, valves: tuple[str, ...] = VALVE_NAMES, *,
+                 ctx: Context | None = None,
+                 settings: Mapping[str, cs.ModalSettings] | None = None
+                 ) -> dict[str, StructuralModel]:
+    """``{valve: StructuralModel}``: the geometry, mesh and modes stages for ``valves`` (in
+    memory unless ``ctx`` has a cache), with the case's or the given modal ``settings``."""
+    ctx = ctx or Context()
+    meshes = mesh_stage(case, geometry_stage(case, ctx=ctx, valves=valves), ctx=ctx)
+    return dict(modes_stage(case, meshes, ctx=ctx, settings=settings).valves)
+
+
+# ---------------------------------------------------------------------------------------
+# flow tables
+
+
+@dataclass(frozen=True)
+class FlowResult:
+    """One computed flow table and the flow fields its backend returned (lift, meshio.Mesh)."""
+
+    table: FlowTable
+    fields: tuple = ()
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Flows:
+    valves: Mapping[str, FlowResult]
+    keys: Mapping[str, str]
+    geometries: Geometries
+
+
+def computed_backend(case: Case, valve: str) -> str:
+    """Flow backend of the computed route: the case's, or ``potential`` for ``analytic``."""
+    return cs.flow_backend(case, valve)
+
+
+def flow_key(settings: cs.FlowSettings) -> str:
+    return stage_key("flow", settings=settings.key_parts(), format=STAGE_FORMATS["flow"])
+
+
+def solve_flow(settings: cs.FlowSettings, *, on_lift: Callable | None = None) -> FlowResult:
+    """The flow table of ``settings`` (the registry's backend, lift by lift).
+
+    ``on_lift(lift_m, section_flow)`` is called after each lift (progress, field files)."""
+    from cfd import flow_table, get_backend
+
+    s = settings
+    record = get_backend(s.backend)
+    section, notes = s.section, []
+    if section not in record.sections:
+        section = record.sections[0]
+        notes.append(f"the {s.backend} backend solves {section} sections only; the case "
+                     f"asks for {s.section}, so the table uses the {section} section and "
+                     "the 2D -> 3D rule")
+    fields = []
+
+    def each_lift(lift_m, result):
+        if getattr(result, "fields", None) is not None:
+            fields.append((float(lift_m), result.fields))
+        if on_lift is not None:
+            on_lift(lift_m, result)
+
+    table = flow_table(s.backend, port_diameter_m=s.port_diameter_m,
+                       reed_width_m=s.reed_width_m, seat_land_width_m=s.seat_land_width_m,
+                       lifts_m=None if s.lifts_m is None else list(s.lifts_m),
+                       section=section,
+                       reynolds_number=s.reynolds_number if record.viscous else None,
+                       stop_lift_m=s.stop_lift_m, lift_count=s.lift_count,
+                       fields_callback=each_lift)
+    return FlowResult(table, tuple(fields), tuple(notes) + tuple(table.notes))
+
+
+def _lift_steps(settings: cs.FlowSettings) -> int:
+    return (len(settings.lifts_m) if settings.lifts_m is not None
+            else settings.lift_count - 1)
+
+
+def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None,
+               settings: Mapping[str, cs.FlowSettings] | None = None) -> Flows:
+    """Effective flow and force areas against lift of each valve (the computed backend, or
+    the given ``settings`` per valve)."""
+    ctx = ctx or Context()
+    settings = settings or {
+        v: cs.flow_settings(case, v, reed_width_m=float(g.width_m))
+        for v, g in geometries.valves.items()}
+    keys = {v: flow_key(s) for v, s in settings.items()}
+
+    def compute(valve):
+        def progress(lift_m, _result):
+            ctx.progress.step(f"{valve} lift {lift_m * 1e3:.3f} mm")
+
+        return solve_flow(settings[valve], on_lift=progress)
+
+    values = _per_valve(ctx, "flow", keys, compute, FlowResult,
+                        steps=lambda v: _lift_steps(settings[v]))
+    return Flows(values, keys, geometries)
+
+
+# ---------------------------------------------------------------------------------------
+# valve models (two routes)
+
+
+@dataclass(frozen=True)
+class Valves:
+    """Valve models per route (``computed``, ``analytic``) and what each is made of."""
+
+    routes: Mapping[str, Mapping[str, ValveModel]]
+    cases: Mapping[str, Case]                      # route -> the case the route's cycle uses
+    descriptions: Mapping[str, Mapping[str, str]]  # route -> valve -> "plate FEM, potential"
+    modes: Modes
+    flows: Flows
+
+
+def _analytic_route_case(case: Case) -> tuple[Case, dict]:
+    changes, notes = {}, {}
+    for valve in VALVE_NAMES:
+        vs = cs.valve_settings(case, valve)
+        if vs.structure == "beam" and vs.from_cad:
+            changes[f"{valve}_valve.structure"] = "plate"
+            notes[valve] = "plate FEM (a CAD reed has no beam model)"
+        changes[f"{valve}_valve.flow.backend"] = "analytic"
+    return case.replace(changes), notes
+
+
+def valves_stage(case: Case, modes: Modes, flows: Flows, *, ctx: Context | None = None) -> Valves:
+    """ValveModels of both routes: plate + computed flow, and the case's structure + analytic."""
+    from reedsim.pipeline.build import valve_model
+
+    ctx = ctx or Context()
+    ctx.begin("valves", 2 * len(VALVE_NAMES))
+    computed_case = case.replace({f"{v}_valve.structure": "plate" for v in VALVE_NAMES})
+    analytic_case, forced = _analytic_route_case(case)
+    routes, desc = {"computed": {}, "analytic": {}}, {"computed": {}, "analytic": {}}
+    for valve in VALVE_NAMES:
+        table = flows.valves[valve].table
+        computed = valve_model(cs.valve_settings(computed_case, valve),
+                               structural=modes.valves[valve], flow=table)
+        routes["computed"][valve] = computed
+        n = len(computed.modes)
+        desc["computed"][valve] = (f"plate FEM ({n} mode{'s' * (n > 1)}), {table.backend} flow "
+                                   f"({table.section})")
+        ctx.progress.step(f"computed {valve}")
+        analytic = cs.valve_settings(analytic_case, valve)
+        routes["analytic"][valve] = valve_model(analytic, structural=modes.valves[valve])
+        desc["analytic"][valve] = forced.get(
+            valve, STRUCTURE_WORDS.get(analytic.structure, analytic.structure)) + ", analytic flow"
+        ctx.progress.step(f"analytic {valve}")
+    ctx.end("valves")
+    return Valves(routes, {"computed": computed_case, "analytic": analytic_case}, desc,
+                  modes, flows)
+
+
+def case_valves(case: Case, *, ctx: Context | None = None) -> dict[str, ValveModel]:
+    """The case's own valve models (its ``structure`` and ``flow`` keys), running the mesh,
+    FEM and flow stages (cached) only when a valve asks for them; for ``reedsim cycle`` and
+    studies that take a case with ``structure = "plate"`` or a computed flow backend."""
+    from reedsim.pipeline.build import valve_model
+
+    ctx = ctx or Context()
+    vs = {v: cs.valve_settings(case, v) for v in VALVE_NAMES}
+    modes = flows = None
+    if any(s.needs_plate for s in vs.values()):
+        modes = modes_stage(case, mesh_stage(case, geometry_stage(case, ctx=ctx), ctx=ctx),
+                            ctx=ctx)
+    if any(s.needs_flow_solve for s in vs.values()):
+        flows = flow_stage(case, modes.meshes.geometries if modes else
+                           geometry_stage(case, ctx=ctx), ctx=ctx)
+    return {v: valve_model(
+        s, structural=modes.valves[v] if modes and s.needs_plate else None,
+        flow=flows.valves[v].table if flows and s.needs_flow_solve else None)
+        for v, s in vs.items()}
+
+
+# ---------------------------------------------------------------------------------------
+# cycle and entitlement
+
+
+@dataclass(frozen=True)
+class Cycles:
+    results: Mapping[str, CycleResult]
+    valves: Valves
+
+
+def cycle_stage(case: Case, valves: Valves, *, ctx: Context | None = None) -> Cycles:
+    """The periodic steady cycle of each route."""
+    from reedsim.pipeline.build import cycle_inputs_from
+    from rom.cycle import simulate
+
+    ctx = ctx or Context()
+    ctx.begin("cycle", len(ROUTES))
+    results = {}
+    for route in ROUTES:
+        v = valves.routes[route]
+        inputs = cycle_inputs_from(cs.cycle_settings(valves.cases[route]),
+                                   suction=v["suction"], discharge=v["discharge"])
+        results[route] = simulate(inputs)
+        ctx.progress.step(route)
+    ctx.end("cycle")
+    return Cycles(results, valves)
+
+
+@dataclass(frozen=True)
+class Entitlements:
+    values: Mapping[str, Entitlement]
+    cycles: Cycles
+
+
+def entitlement_stage(cycles: Cycles, *, ctx: Context | None = None) -> Entitlements:
+    """No-flutter and instantaneous-opening delta-EER of both valves, for each route."""
+    from rom.cycle import entitlement
+
+    ctx = ctx or Context()
+    ctx.begin("entitlement", len(ROUTES))
+    values = {}
+    for route in ROUTES:
+        values[route] = entitlement(cycles.results[route])
+        ctx.progress.step(route)
+    ctx.end("entitlement")
+    return Entitlements(values, cycles)
+
+
+# ---------------------------------------------------------------------------------------
+# the whole chain
+
+
+@dataclass(frozen=True)
+class PipelineResult:
+    """Everything a run produced, with its provenance."""
+
+    case: Case
+    geometries: Geometries
+    meshes: Meshes
+    modes: Modes
+    flows: Flows
+    valves: Valves
+    cycles: Cycles
+    entitlements: Entitlements
+    records: tuple[StageRecord, ...]
+    warnings: tuple[str, ...] = ()
+    cache_dir: str | None = None
+
+    @property
+    def primary(self) -> CycleResult:
+        return self.cycles.results[PRIMARY_ROUTE]
+
+
+def compute(case: Case, *, ctx: Context | None = None) -> PipelineResult:
+    """Run every stage up to the entitlement (no files written)."""
+    ctx = ctx or Context()
+    try:
+        geometries = geometry_stage(case, ctx=ctx)
+        meshes = mesh_stage(case, geometries, ctx=ctx)
+        modes = modes_stage(case, meshes, ctx=ctx)
+        flows = flow_stage(case, geometries, ctx=ctx)
+        valves = valves_stage(case, modes, flows, ctx=ctx)
+        cycles = cycle_stage(case, valves, ctx=ctx)
+        entitlements = entitlement_stage(cycles, ctx=ctx)
+    except ReedsimError:
+        raise
+    except (ArithmeticError, ValueError, RuntimeError) as exc:
+        stage = STAGES[len(ctx.records)] if len(ctx.records) < len(STAGES) else "?"
+        raise PipelineError(f"stage {stage} failed: {type(exc).__name__}: {exc}") from exc
+    warnings = tuple(ctx.cache.warnings) if ctx.cache is not None else ()
+    return PipelineResult(case, geometries, meshes, modes, flows, valves, cycles, entitlements,
+                          tuple(ctx.records), warnings,
+                          str(ctx.cache.folder) if ctx.cache is not None else None)

@@ -79,3 +79,15 @@ def test_the_contracts_are_cited_by_their_path():
            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
            if re.search(r"(?<![/\w])INTERFACES\.md", line)]
     assert not bad, "cite docs/interfaces.md instead of INTERFACES.md: " + ", ".join(bad)
+
+
+def test_no_copied_block_of_six_lines():
+    """pylint's duplicate-code check over the sources: no block of 6 or more identical lines
+    (imports, signatures, docstrings and comments aside) stands in two places."""
+    run = subprocess.run(
+        [sys.executable, "-m", "pylint", "--disable=all", "--enable=duplicate-code",
+         "--min-similarity-lines=6", "--ignore-imports=yes", "--ignore-signatures=yes",
+         "--ignore-docstrings=yes", "--ignore-comments=yes", "--score=no", *SOURCES],
+        cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert "No module named pylint" not in run.stderr, "install the test extras"
+    assert run.returncode == 0, run.stdout[-4000:]

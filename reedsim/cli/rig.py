@@ -14,12 +14,9 @@ an added-mass test; ``--out`` writes them as a case fragment.
 
 from __future__ import annotations
 
-import io
 import logging
 import sys
 from pathlib import Path
-
-import numpy as np
 
 from reedsim.case import Case
 from reedsim.cli._common import (
@@ -102,11 +99,9 @@ def rig_inputs(case: Case, *, constant: bool = False, **overrides):
 
 
 def traces_csv(result) -> str:
-    cols = [np.asarray(getattr(result, attr), float) for _, attr in TRACE_COLUMNS]
-    buf = io.StringIO()
-    buf.write(",".join(name for name, _ in TRACE_COLUMNS) + "\n")
-    np.savetxt(buf, np.column_stack(cols), delimiter=",", fmt="%.9g")
-    return buf.getvalue()
+    from reedsim.report.text import traces_csv as table
+
+    return table(result, TRACE_COLUMNS)
 
 
 def plot_rig(result, path: Path) -> None:

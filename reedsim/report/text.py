@@ -17,12 +17,17 @@ TRACE_COLUMNS = (
 )
 
 
-def cycle_traces_csv(result) -> str:
-    cols = [np.asarray(getattr(result, attr), float) for _, attr in TRACE_COLUMNS]
+def traces_csv(result, columns) -> str:
+    """CSV of a result's traces: ``columns`` is ``((csv name, attribute), ...)``; 9 digits."""
+    cols = [np.asarray(getattr(result, attr), float) for _, attr in columns]
     buf = io.StringIO()
-    buf.write(",".join(name for name, _ in TRACE_COLUMNS) + "\n")
+    buf.write(",".join(name for name, _ in columns) + "\n")
     np.savetxt(buf, np.column_stack(cols), delimiter=",", fmt="%.9g")
     return buf.getvalue()
+
+
+def cycle_traces_csv(result) -> str:
+    return traces_csv(result, TRACE_COLUMNS)
 
 
 def _fmt(value, scale=1.0, digits=3, unit=""):

@@ -91,3 +91,15 @@ def test_no_copied_block_of_six_lines():
         cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert "No module named pylint" not in run.stderr, "install the test extras"
     assert run.returncode == 0, run.stdout[-4000:]
+
+
+def test_the_schema_offers_every_registered_backend_and_structure():
+    """A new backend or structure kind is one module plus one registration: the case schema
+    lists the registered names (and nothing else), so the two cannot drift apart."""
+    from cfd.registry import BACKENDS, get_backend
+    from reedsim.case.schema import FLOW_BACKENDS, STRUCTURE_KINDS
+    from reedsim.pipeline.build import STRUCTURES
+
+    get_backend(FLOW_BACKENDS[0])  # loads the built-in backends
+    assert set(FLOW_BACKENDS) == set(BACKENDS)
+    assert set(STRUCTURE_KINDS) == set(STRUCTURES)

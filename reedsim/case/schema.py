@@ -15,6 +15,11 @@ from dataclasses import dataclass
 REQUIRED = object()
 
 VALVES = ("suction_valve", "discharge_valve")
+#: the computed flow backends of cfd.registry (tests/test_architecture.py checks the two agree;
+#: listed here so that loading a case does not import the solvers)
+FLOW_BACKENDS = ("potential", "navier_stokes")
+#: the valve structure kinds of reedsim.pipeline.build.STRUCTURES (checked likewise)
+STRUCTURE_KINDS = ("beam", "plate", "identified")
 
 
 @dataclass(frozen=True)
@@ -115,7 +120,7 @@ VALVE = [
     _s("structure", "reed stiffness and mass: 'beam' (Euler-Bernoulli cantilever), 'plate' "
        "(Kirchhoff plate FEM) or 'identified' (mode 1 from identified_natural_frequency_hz "
        "and identified_modal_mass_kg, e.g. from `reedsim rig identify`)", "beam",
-       ("beam", "plate", "identified")),
+       STRUCTURE_KINDS),
     _f("identified_natural_frequency_hz", "measured first natural frequency of the reed "
        "(structure = 'identified')", optional=True),
     _f("identified_modal_mass_kg", "measured port-referred modal mass of mode 1 "
@@ -185,7 +190,7 @@ FLOW = [
        "solver). `flow = \"potential\"` in the valve table is shorthand for this key; use the "
        "shorthand or a `[<valve>.flow]` table, not both (TOML forbids a key and a table of "
        "the same name)",
-       "analytic", ("analytic", "potential", "navier_stokes")),
+       "analytic", ("analytic", *FLOW_BACKENDS)),
     _s("section", "flow section: 'axisymmetric' (disk over a round port) or 'planar'",
        "axisymmetric", ("axisymmetric", "planar")),
     _f("reynolds_number", "port Reynolds number of the viscous solve (laminar)", 500.0),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from reedsim.case import CaseError
+from reedsim.case.schema import FLOW_BACKENDS
 from reedsim.cli._common import (
     VALVE_CHOICES,
     add_case_argument,
@@ -21,14 +22,13 @@ from reedsim.cli._common import (
 NAME = "flow"
 HELP = "effective flow and force areas against lift (potential or Navier-Stokes flow)"
 
-#: DEFAULT_BACKEND: used when the case names the textbook ("analytic") table, not a flow solve
 
 
 def add_arguments(parser) -> None:
     add_case_argument(parser)
     parser.add_argument("--valve", choices=sorted(VALVE_CHOICES), default="suction",
                         help="which valve (default: suction)")
-    parser.add_argument("--backend", choices=("potential", "navier_stokes"), default=None,
+    parser.add_argument("--backend", choices=FLOW_BACKENDS, default=None,
                         help="flow backend (default: the case's [<valve>.flow] backend, or "
                              "'potential' if that is 'analytic')")
     parser.add_argument("--section", choices=("planar", "axisymmetric"), default=None,

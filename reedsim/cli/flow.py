@@ -23,7 +23,6 @@ NAME = "flow"
 HELP = "effective flow and force areas against lift (potential or Navier-Stokes flow)"
 
 
-
 def add_arguments(parser) -> None:
     add_case_argument(parser)
     parser.add_argument("--valve", choices=sorted(VALVE_CHOICES), default="suction",

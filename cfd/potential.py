@@ -30,7 +30,6 @@ logger = logging.getLogger(__name__)
 
 NAME = "potential"
 _ANGLE_TOL = 1e-9
-_warm_start: dict[tuple, np.ndarray] = {}
 
 
 def boundary_sides(section: FlowSection) -> tuple[Side, Side, bool]:
@@ -116,18 +115,23 @@ def _mirror(walls, axis: Wall):
             for w in walls]
 
 
-def solve_section(section: FlowSection, *, tolerance: float = 1e-11) -> Solution:
-    """The free-streamline :class:`~cfd.free_streamline.Solution` of a planar section."""
+def solve_section(section: FlowSection, *, tolerance: float = 1e-11,
+                  initial: np.ndarray | None = None) -> Solution:
+    """The free-streamline :class:`~cfd.free_streamline.Solution` of a planar section.
+
+    A pure function of its arguments: the parameter problem starts from ``initial`` (the
+    ``info["x"]`` of an earlier solution with the same wall count, if given) and otherwise from
+    the fixed list of starts of :func:`cfd.free_streamline.solve_sides`. No state is kept
+    between calls, so a table does not depend on what was solved before it (issue 17).
+    """
     if section.kind != "planar":
         raise FlowError(f"potential backend: section kind {section.kind!r} is not supported "
                         "(planar only; use the 2D -> 3D rule)")
     side_a, side_b, mirrored = boundary_sides(section)
-    key = (section.name, len(side_a.walls), len(side_b.walls), mirrored)
     label = f" at lift {section.lift_m:.6g} m" if section.name == "reed" else \
         f" ({section.name})"
     sol = solve_sides(side_a, side_b, mirrored=mirrored, tolerance=tolerance,
-                      initial=_warm_start.get(key), label=label)
-    _warm_start[key] = np.array(sol.info["x"])
+                      initial=initial, label=label)
     _check_free_streamlines(section, sol)
     return sol
 

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 import cfd.free_streamline as fs
-import cfd.potential as pot
 from cfd.canonical import borda_mouthpiece, slot_in_channel, von_mises_slot_cc
 from cfd.potential import solve_section
 
@@ -71,13 +70,11 @@ def test_von_mises_quadrature_convergence(monkeypatch):
     errors = []
     for n in nodes:
         monkeypatch.setattr(fs, "_NODES", int(n))
-        pot._warm_start.clear()
         cc, _ = _cc(slot_in_channel(0.3))
         errors.append(abs(cc / ref - 1.0))
     slope = np.polyfit(nodes, np.log(errors), 1)[0]
     assert slope < -2.0  # observed about -3.7: each extra point gains a factor ~ 40
     assert errors[-1] < 1e-8
-    pot._warm_start.clear()
 
 
 def test_slot_momentum_balance_matches_wall_pressure():

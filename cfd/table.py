@@ -149,11 +149,23 @@ class FlowTable:
 
 
 def default_lifts(port_diameter_m: float, *, stop_lift_m: float | None = None,
-                  count: int = 10) -> np.ndarray:
-    """``count`` lifts from 0 to the stop (or ``0.4 d`` without a stop), evenly spaced."""
+                  count: int = 10, lift_max_m: float | None = None) -> np.ndarray:
+    """``count`` lifts from 0 to the top of the range, evenly spaced.
+
+    The top is ``lift_max_m`` when given (e.g. 1.2 x the largest lift of a probe cycle; it
+    must not exceed the stop), otherwise the stop, otherwise ``0.4 d``.
+    """
     if count < 2:
         raise FlowError(f"flow table: lifts = {count}: expected at least 2 (0 and the top)")
-    top = LIFT_RANGE_WITHOUT_STOP * port_diameter_m if stop_lift_m is None else stop_lift_m
+    if lift_max_m is not None:
+        top = float(lift_max_m)
+        if not (math.isfinite(top) and top > 0.0):
+            raise FlowError(f"flow table: lift_max_m = {lift_max_m!r}: expected a lift > 0")
+        if stop_lift_m is not None and top > stop_lift_m * (1.0 + 1e-12):
+            raise FlowError(f"flow table: lift_max_m = {top:g} m is above the stop "
+                            f"(stop_lift_m = {stop_lift_m:g} m): the reed cannot lift past it")
+    else:
+        top = LIFT_RANGE_WITHOUT_STOP * port_diameter_m if stop_lift_m is None else stop_lift_m
     if not top > 0.0:
         raise FlowError(f"flow table: top of the lift range {top!r} must be > 0")
     return np.linspace(0.0, top, count)
@@ -162,15 +174,20 @@ def default_lifts(port_diameter_m: float, *, stop_lift_m: float | None = None,
 def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
                seat_land_width_m: float, lifts_m=None, section: str = "axisymmetric",
                reynolds_number: float | None = None, stop_lift_m: float | None = None,
-               lift_count: int = 10, section_options: dict | None = None,
-               fields_callback=None, **options) -> FlowTable:
+               lift_count: int = 10, lift_max_m: float | None = None,
+               section_options: dict | None = None, fields_callback=None,
+               **options) -> FlowTable:
     """Solve the flow section at each lift with ``backend`` and build the 3D table.
 
     Args:
         backend: registered backend name (``cfd.registry``).
         port_diameter_m, reed_width_m, seat_land_width_m: the 3D valve geometry.
         lifts_m: lifts to tabulate (0 is added if missing; 0 is the defined limit, never
-            solved); default :func:`default_lifts`.
+            solved); default :func:`default_lifts` (``lift_count`` lifts up to
+            ``lift_max_m``, or the stop, or ``0.4 d``).
+        lift_max_m: top of the default lift range (issue 11 item 5: the stop, or 1.2 x the
+            largest lift the cycle reaches); ``None`` keeps the stop / ``0.4 d`` default.
+            Not allowed together with ``lifts_m``; above the stop is an error.
         section: ``"axisymmetric"`` or ``"planar"``. A backend that cannot solve the requested
             section falls back to ``"planar"`` with the 2D -> 3D rule; the table's ``section``
             and ``notes`` say so.
@@ -197,7 +214,9 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
         options["reynolds_number"] = float(reynolds_number)
     else:
         reynolds_number = None
-    lifts = _check_lifts(port_diameter_m, stop_lift_m, lift_count, lifts_m)
+    if lifts_m is not None and lift_max_m is not None:
+        raise FlowError("flow table: give either lifts_m or lift_max_m, not both")
+    lifts = _check_lifts(port_diameter_m, stop_lift_m, lift_count, lifts_m, lift_max_m)
     section_options = dict(section_options or {})
     d = float(port_diameter_m)
     a_ef, a_fe, info = [0.0], [record.zero_lift_force_area(solved, d, seat_land_width_m)], []
@@ -238,13 +257,13 @@ def _to_3d(result: SectionFlow, kind: str, d: float) -> tuple[float, float]:
     return float(result.effective_flow_area), float(result.effective_force_area)
 
 
-def _check_lifts(d, stop, count, lifts_m) -> np.ndarray:
+def _check_lifts(d, stop, count, lifts_m, lift_max_m=None) -> np.ndarray:
     if not (math.isfinite(d) and d > 0.0):
         raise FlowError(f"flow table: port_diameter_m = {d!r}: expected > 0")
     if stop is not None and not (math.isfinite(stop) and stop > 0.0):
         raise FlowError(f"flow table: stop_lift_m = {stop!r}: expected > 0 or absent")
     if lifts_m is None:
-        return default_lifts(d, stop_lift_m=stop, count=count)
+        return default_lifts(d, stop_lift_m=stop, count=count, lift_max_m=lift_max_m)
     lifts = np.atleast_1d(np.asarray(lifts_m, dtype=float))
     if lifts.size == 0 or not np.all(np.isfinite(lifts)):
         raise FlowError("flow table: lifts must be finite numbers")

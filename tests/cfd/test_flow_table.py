@@ -155,3 +155,24 @@ def test_section_errors():
     with pytest.raises(GeometryError, match="coincide"):
         FlowSection("planar", 1.0, 1.0, 1.0, 0.0, square[[0, 1, 1, 2, 3]],
                     tags + ("wall",), (1,))
+
+
+def test_explicit_top_of_the_lift_range():
+    # issue 11 item 5: a table reaching past 0.4 d (softer reeds lift further), evenly spaced
+    t = flow_table("potential", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                   section="planar", lift_max_m=3.72e-3, lift_count=4)
+    assert np.array_equal(t.lift_m, np.linspace(0.0, 3.72e-3, 4))
+    assert t.lift_m[-1] > 0.4 * D
+    # the default is unchanged: without lift_max_m, 0.4 d
+    assert np.array_equal(flow_table("potential", port_diameter_m=D, reed_width_m=W,
+                                     seat_land_width_m=S, section="planar",
+                                     lift_count=4).lift_m, np.linspace(0.0, 0.4 * D, 4))
+    with pytest.raises(FlowError, match="above the stop"):
+        flow_table("potential", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                   section="planar", stop_lift_m=1e-3, lift_max_m=1.5e-3)
+    with pytest.raises(FlowError, match="lift_max_m"):
+        flow_table("potential", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                   section="planar", lift_max_m=-1.0)
+    with pytest.raises(FlowError, match="not both"):
+        flow_table("potential", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                   section="planar", lift_max_m=1e-3, lifts_m=[5e-4])

@@ -478,12 +478,17 @@ class _Problem:
 
 
 def solve_sides(side_a: Side, side_b: Side, *, mirrored: bool = False, tolerance: float = 1e-11,
-                initial: np.ndarray | None = None, label: str = "") -> Solution:
-    """Solve the parameter problem for two sides; raise FlowConvergenceError on failure."""
+                initial: np.ndarray | None = None, label: str = "",
+                max_starts: int | None = None) -> Solution:
+    """Solve the parameter problem for two sides; raise FlowConvergenceError on failure.
+
+    Starts: ``initial`` (if given and of the right size), then the fixed list of
+    :meth:`_Problem.initial_guesses` (the first ``max_starts`` of it when given).
+    """
     problem = _Problem(side_a, side_b)
     guesses = ([np.asarray(initial, dtype=float)] if initial is not None
                and len(initial) == problem.m + problem.n + 2 else [])
-    guesses += list(problem.initial_guesses())
+    guesses += list(problem.initial_guesses())[:max_starts]
     best = None
     for x0 in guesses:
         try:

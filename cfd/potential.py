@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from cfd.errors import FlowError
+from cfd.errors import FlowConvergenceError, FlowError
 from cfd.free_streamline import Side, Solution, Wall, solve_sides
 from cfd.registry import SectionFlow, register_backend
 from geometry.sections import FlowSection
@@ -32,14 +32,19 @@ NAME = "potential"
 _ANGLE_TOL = 1e-9
 
 
-def boundary_sides(section: FlowSection) -> tuple[Side, Side, bool]:
-    """Sides A (fluid on the left, polygon order) and B of the section, mirrored if needed."""
+def boundary_sides(section: FlowSection, *, wetted: int = 0) -> tuple[Side, Side, bool]:
+    """Sides A (fluid on the left, polygon order) and B of the section, mirrored if needed.
+
+    Side A separates at its first sharp corner, or, with ``wetted = k``, at its (k+1)-th: the
+    flow stays attached around the first ``k`` (used when the jet from an earlier corner would
+    run into a wall, e.g. the port entrance edge of a plenum-fed section at small lift).
+    """
     inlets = section.edges_tagged("inlet")
     if len(inlets) != 1:
         raise FlowError(f"flow section {section.name!r}: the potential backend needs exactly one "
                         f"inlet edge, found {len(inlets)}")
     i = inlets[0]
-    side_a, sep_a = _walk(section, i, +1)
+    side_a, sep_a = _walk(section, i, +1, wetted)
     side_b, sep_b = _walk(section, i, -1)
     theta = side_a[0].angle
     if abs(_wrap(side_b[0].angle - theta)) > _ANGLE_TOL:
@@ -62,7 +67,7 @@ def boundary_sides(section: FlowSection) -> tuple[Side, Side, bool]:
     return Side(tuple(side_a)), Side(tuple(side_b)), mirrored
 
 
-def _walk(section, inlet, step):
+def _walk(section, inlet, step, wetted=0):
     v = section.vertices_m
     n = len(v)
     sharp = set(section.sharp_corners)
@@ -79,7 +84,9 @@ def _walk(section, inlet, step):
                           tag=tag, edge=k))
         end = (k + 1) % n if step > 0 else k
         if end in sharp:
-            return walls, True
+            if wetted == 0:
+                return walls, True
+            wetted -= 1
     raise FlowError(f"flow section {section.name!r}: the boundary walk did not end")
 
 
@@ -115,7 +122,13 @@ def _mirror(walls, axis: Wall):
             for w in walls]
 
 
-def solve_section(section: FlowSection, *, tolerance: float = 1e-11,
+#: residual tolerance of the parameter problem (log relative wall lengths): developed sections
+#: reach 1e-11; plenum-fed ones, with a wide plenum next to a narrow gap (parameter ranges of
+#: e^30 and more), stall at a quadrature floor of 1e-11 to 1e-10, so they use 1e-9
+TOLERANCE = {"developed": 1e-11, "plenum": 1e-9}
+
+
+def solve_section(section: FlowSection, *, tolerance: float | None = None,
                   initial: np.ndarray | None = None) -> Solution:
     """The free-streamline :class:`~cfd.free_streamline.Solution` of a planar section.
 
@@ -127,13 +140,59 @@ def solve_section(section: FlowSection, *, tolerance: float = 1e-11,
     if section.kind != "planar":
         raise FlowError(f"potential backend: section kind {section.kind!r} is not supported "
                         "(planar only; use the 2D -> 3D rule)")
-    side_a, side_b, mirrored = boundary_sides(section)
     label = f" at lift {section.lift_m:.6g} m" if section.name == "reed" else \
         f" ({section.name})"
-    sol = solve_sides(side_a, side_b, mirrored=mirrored, tolerance=tolerance,
-                      initial=initial, label=label)
-    _check_free_streamlines(section, sol)
-    return sol
+    if tolerance is None:
+        tolerance = TOLERANCE[getattr(section, "inlet", "developed")]
+    if getattr(section, "inlet", "developed") != "plenum":
+        side_a, side_b, mirrored = boundary_sides(section)
+        sol = solve_sides(side_a, side_b, mirrored=mirrored, tolerance=tolerance,
+                          initial=initial, label=label)
+        _check_free_streamlines(section, sol)
+        return sol
+    # plenum-fed: the jet leaves the port entrance edge (the first sharp corner of side A)
+    # unless its free streamline would run into a wall (then the flow stays attached around
+    # it and separates at the next sharp corner: chamfer, then the port edge)
+    entrance = _entrance_corners(section)
+    reasons = []
+    for wetted in range(entrance + 1):
+        side_a, side_b, mirrored = boundary_sides(section, wetted=wetted)
+        last = wetted == entrance
+        try:
+            sol = solve_sides(side_a, side_b, mirrored=mirrored, tolerance=tolerance,
+                              initial=initial if wetted == 0 else None, label=label,
+                              max_starts=None if last else _PLENUM_STARTS)
+        except FlowConvergenceError as exc:
+            if last:
+                raise
+            reasons.append(f"separation at sharp corner {wetted + 1} of the inlet side: {exc}")
+            continue
+        try:
+            _check_free_streamlines(section, sol)
+        except FlowError as exc:
+            reasons.append(str(exc))
+            continue
+        sol.info["wetted_sharp_corners"] = wetted
+        sol.info["separation"] = "port edge" if wetted == entrance else \
+            ("entrance edge" if wetted == entrance - 1 else "chamfer start")
+        sol.info["rejected"] = reasons
+        return sol
+    raise FlowError("; ".join(reasons))
+
+
+#: cold starts of a plenum topology that may be rejected (the port-edge one gets them all)
+_PLENUM_STARTS = 3
+
+
+def _entrance_corners(section: FlowSection) -> int:
+    """Number of sharp corners of side A below the seat plane, before the port edge."""
+    tol = 1e-12 * section.size_m
+    count = 0
+    for c in sorted(section.sharp_corners):
+        if section.vertices_m[c, 1] >= -tol:  # the port edge (z = 0) comes next
+            break
+        count += 1
+    return count
 
 
 def _check_free_streamlines(section: FlowSection, sol: Solution) -> None:
@@ -247,7 +306,7 @@ def _free_line_positions(sol: Solution, s, x, w):
 
 
 def solve(section: FlowSection, *, reynolds_number: float | None = None,
-          tolerance: float = 1e-11, fields: bool = True) -> SectionFlow:
+          tolerance: float | None = None, fields: bool = True) -> SectionFlow:
     """Backend entry (``cfd.registry``): full-section per-unit-depth areas of a planar section."""
     sol = solve_section(section, tolerance=tolerance)
     half_width = sol.jet_width * sol.half_factor
@@ -267,7 +326,11 @@ def solve(section: FlowSection, *, reynolds_number: float | None = None,
         "unknowns": sol.unknowns,
         "cd_curtain_2d": half_width / section.lift_m,
         "cf_2d": 2.0 * force_half / section.port_width_m if section.port_width_m > 0 else None,
+        "inlet": getattr(section, "inlet", "developed"),
     }
+    for key in ("separation", "wetted_sharp_corners", "rejected"):
+        if key in sol.info:
+            info[key] = sol.info[key]
     mesh = field_mesh(section, sol) if fields else None
     return SectionFlow(effective_flow_area=2.0 * half_width,
                        effective_force_area=2.0 * force_half, reynolds_number=None,

@@ -35,8 +35,24 @@ extent)::
     11             -> 0                   symmetry
 
 With ``D = 0`` vertex 4 is dropped (the land and the plate beyond it are collinear, the land
-edge is not sharp). Only numpy and :mod:`geometry.errors` are imported, so every
-stage may import it.
+edge is not sharp).
+
+Plenum-fed section (``inlet="plenum"``, issue 11): the port is as long as the valve plate is
+thick (``T = plate_thickness_m``, from the seat plane to the plate underside) and is fed from an
+upstream plenum of extent ``P`` (``plenum_extent_m``) beyond the port edge, radially and below
+the plate; the plenum's far boundary is the ``inlet`` edge. The vertices up to the port edge are
+replaced by::
+
+    0 (0, -T - P)  -> 1 (a + P, -T - P)   inlet     (far boundary of the upstream plenum)
+    1              -> 2 (a + P, -T)       wall      (plenum side)
+    2              -> 3 (a, -T)           wall      (plate underside)
+    3 entrance edge-> 4 (a, 0)            wall      (port, length T)
+    4 port edge    -> ...                 as above from vertex 2
+
+With a 45-degree entrance chamfer of leg ``c`` the corner 3 becomes the two corners
+``(a + c, -T)`` and ``(a, -T + c)``, both sharp. Sharp corners: the entrance edge(s), the port
+edge, the land edge and the reed edge. Only numpy and :mod:`geometry.errors` are imported, so
+every stage may import it.
 """
 
 from __future__ import annotations
@@ -49,6 +65,7 @@ import numpy as np
 from geometry.errors import GeometryError
 
 KINDS = ("planar", "axisymmetric")
+INLETS = ("developed", "plenum")
 EDGE_TAGS = ("inlet", "outlet", "wall", "seat", "reed", "symmetry")
 
 #: two vertices closer than this fraction of the section size are "the same point"
@@ -73,6 +90,11 @@ class FlowSection:
             land outer edge, reed edge), in increasing order.
         name: what the section is (``"reed"`` or a canonical case name).
         port_diameter_m: the 3D port diameter ``d`` (``nan`` for canonical sections).
+        inlet: ``"developed"`` (a port passage with developed inflow at its bottom edge) or
+            ``"plenum"`` (an upstream plenum feeding a port as long as the valve plate is
+            thick; the plenum's far boundary is the ``inlet`` edge).
+        plate_thickness_m: valve-plate thickness = port length of a ``"plenum"`` section
+            (``None`` for ``"developed"`` and canonical sections).
     """
 
     kind: str
@@ -85,6 +107,8 @@ class FlowSection:
     sharp_corners: tuple[int, ...]
     name: str = "reed"
     port_diameter_m: float = float("nan")
+    inlet: str = "developed"
+    plate_thickness_m: float | None = None
 
     def __post_init__(self):
         vertices = np.array(self.vertices_m, dtype=float)
@@ -138,6 +162,10 @@ def flow_section(
     outlet_extent_m: float | None = None,
     recess_depth_m: float | None = None,
     reed_thickness_m: float | None = None,
+    inlet: str = "developed",
+    plate_thickness_m: float | None = None,
+    entrance_chamfer_m: float = 0.0,
+    plenum_extent_m: float | None = None,
 ) -> FlowSection:
     """The flow section of a reed over a port at ``lift_m`` (see the module docstring).
 
@@ -148,30 +176,72 @@ def flow_section(
         port_diameter_m: 3D port diameter ``d``.
         reed_width_m: 3D reed width ``W`` (> ``d``: the reed must cover the port).
         seat_land_width_m: seat land width ``s`` >= 0.
-        passage_length_m: port passage length below the seat (default ``3 d``).
+        passage_length_m: port passage length below the seat (default ``3 d``;
+            ``inlet="developed"`` only).
         outlet_extent_m: distance from the reed edge to the outlet boundaries, radially and
             above the reed back (default ``3 d``).
-        recess_depth_m: depth of the valve-plate recess around the land (default ``d / 2``;
-            0: flat plate).
+        recess_depth_m: depth of the valve-plate recess around the land (default ``d / 2``,
+            with ``inlet="plenum"`` ``min(d / 2, t / 2)``; 0: flat plate).
         reed_thickness_m: reed thickness in the section (default ``d / 20``).
+        inlet: ``"developed"`` (default; today's section, a developed-inflow passage) or
+            ``"plenum"``: upstream plenum -> port of the plate thickness with a sharp entrance
+            edge -> seat land -> gap -> downstream plenum.
+        plate_thickness_m: valve-plate thickness ``t`` = port length (``"plenum"``; default
+            ``d / 2``); it must exceed the recess depth.
+        entrance_chamfer_m: 45-degree chamfer of the port entrance edge, leg length ``c``
+            (``"plenum"``; 0: sharp edge; ``c`` < ``t`` - recess and ``c`` < the plenum
+            extent).
+        plenum_extent_m: size of the upstream plenum beyond the port edge, radially and below
+            the plate (``"plenum"``; default ``3 d``).
     """
     if kind not in KINDS:
         raise GeometryError(f"flow section kind {kind!r}: expected one of {KINDS}")
+    if inlet not in INLETS:
+        raise GeometryError(f"flow section inlet {inlet!r}: expected one of {INLETS}")
     d = _positive("port_diameter_m", port_diameter_m)
     w = _positive("reed_width_m", reed_width_m)
     h = _positive("lift_m", lift_m, why="lift 0 is the table's limit, not a section")
     s = _nonnegative("seat_land_width_m", seat_land_width_m)
-    length = _positive("passage_length_m", 3.0 * d if passage_length_m is None else
-                       passage_length_m)
+    plenum = inlet == "plenum"
+    if plenum:
+        if passage_length_m is not None:
+            raise GeometryError("flow section: passage_length_m applies to inlet = "
+                                "'developed'; with inlet = 'plenum' the port is "
+                                "plate_thickness_m long")
+        plate = _positive("plate_thickness_m", 0.5 * d if plate_thickness_m is None else
+                          plate_thickness_m)
+        chamfer = _nonnegative("entrance_chamfer_m", entrance_chamfer_m)
+        feed = _positive("plenum_extent_m", 3.0 * d if plenum_extent_m is None else
+                         plenum_extent_m)
+        length = plate
+    else:
+        for name, value, unset in (("plate_thickness_m", plate_thickness_m, None),
+                                   ("entrance_chamfer_m", entrance_chamfer_m, 0.0),
+                                   ("plenum_extent_m", plenum_extent_m, None)):
+            if value != unset:
+                raise GeometryError(f"flow section: {name} applies to inlet = 'plenum' only "
+                                    "(inlet = 'developed' has a developed-inflow passage)")
+        plate, chamfer, feed = None, 0.0, 0.0
+        length = _positive("passage_length_m", 3.0 * d if passage_length_m is None else
+                           passage_length_m)
     extent = _positive("outlet_extent_m", 3.0 * d if outlet_extent_m is None else
                        outlet_extent_m)
-    recess = _nonnegative("recess_depth_m", 0.5 * d if recess_depth_m is None else
+    default_recess = 0.5 * d if not plenum else min(0.5 * d, 0.5 * plate)
+    recess = _nonnegative("recess_depth_m", default_recess if recess_depth_m is None else
                           recess_depth_m)
     thick = _positive("reed_thickness_m", d / 20.0 if reed_thickness_m is None else
                       reed_thickness_m)
     if w <= d:
         raise GeometryError(f"reed_width_m = {w:g} must exceed port_diameter_m = {d:g} "
                             "(the reed must cover the port and its edge)")
+    if plenum and recess >= plate:
+        raise GeometryError(f"flow section: recess_depth_m = {recess:g} must be less than "
+                            f"plate_thickness_m = {plate:g} (the recess is cut into the plate)")
+    if plenum and chamfer > 0.0 and (chamfer >= plate - (recess if s > 0.0 else 0.0)
+                                     or chamfer >= feed):
+        raise GeometryError(f"flow section: entrance_chamfer_m = {chamfer:g} must be less than "
+                            "the port length left below the recess and the plenum extent "
+                            f"(plate_thickness_m = {plate:g}, recess {recess:g})")
     if kind == "planar":
         port_width, reed_width = d / 2.0, w - d / 2.0
     else:
@@ -181,9 +251,26 @@ def flow_section(
     top = h + thick + extent
     if s == 0.0 and recess > 0.0:
         recess = 0.0  # a knife-edge land would be a zero-thickness wall: use a flat plate
-    verts = [(0.0, -length), (a, -length), (a, 0.0)]
-    tags = ["inlet", "wall"]
-    sharp = [2]
+    if plenum:
+        # plenum (inlet at its far end) -> plate underside -> (chamfer) -> entrance edge
+        verts = [(0.0, -plate - feed), (a + feed, -plate - feed), (a + feed, -plate)]
+        tags = ["inlet", "wall"]
+        sharp = []
+        if chamfer > 0.0:
+            verts += [(a + chamfer, -plate), (a, -plate + chamfer)]
+            tags += ["wall", "wall"]
+            sharp += [3, 4]
+        else:
+            verts.append((a, -plate))
+            tags.append("wall")
+            sharp.append(3)
+        verts.append((a, 0.0))
+        tags.append("wall")
+    else:
+        verts = [(0.0, -length), (a, -length), (a, 0.0)]
+        tags = ["inlet", "wall"]
+        sharp = []
+    sharp.append(len(verts) - 1)  # the port edge
     if s > 0.0:
         verts.append((a + s, 0.0))
         tags.append("seat")
@@ -198,7 +285,8 @@ def flow_section(
     sharp.append(len(verts) - 2)
     return FlowSection(kind=kind, lift_m=h, port_width_m=port_width, reed_width_m=reed_width,
                        land_width_m=s, vertices_m=np.array(verts), edge_tags=tuple(tags),
-                       sharp_corners=tuple(sharp), name="reed", port_diameter_m=d)
+                       sharp_corners=tuple(sharp), name="reed", port_diameter_m=d,
+                       inlet=inlet, plate_thickness_m=plate)
 
 
 def _positive(name, value, why=""):
@@ -233,6 +321,8 @@ def _validate(sec: FlowSection) -> None:
     bad = sorted(set(sec.edge_tags) - set(EDGE_TAGS))
     if bad:
         raise GeometryError(f"{where}: unknown edge tags {bad}; expected {EDGE_TAGS}")
+    if sec.inlet not in INLETS:
+        raise GeometryError(f"{where}: inlet {sec.inlet!r}: expected one of {INLETS}")
     if "inlet" not in sec.edge_tags:
         raise GeometryError(f"{where}: no edge tagged 'inlet'")
     if any(not 0 <= i < len(v) for i in sec.sharp_corners):

@@ -86,7 +86,7 @@ class NavierStokesResult:
     force_area_momentum_m2: float  # A_fe from the momentum balance over the domain
     force_area_total_m2: float  # A_fe from pressure + shear over every reed-tagged edge
     dp0_nondim: float  # dp0 / (rho U_port^2)
-    seat_pressure_nondim: float
+    seat_pressure_nondim: float  # developed: seat-plane mean; plenum: plenum total pressure
     outlet_pressure_nondim: float
     n_unknowns: int
     n_triangles: int
@@ -198,9 +198,14 @@ def _inlet_geometry(mesh, axisymmetric):
     return float(pts[0].max()), float(pts[1].min())
 
 
-def _problem(mesh, axisymmetric):
+def _problem(mesh, axisymmetric, port_half_width=None):
+    """Developed inflow with port mean velocity 1: over the port itself (``developed``) or, for
+    a plenum-fed section, over the plenum's far boundary with the mean velocity scaled by the
+    area ratio (``port_half_width`` nondim)."""
     a, _ = _inlet_geometry(mesh, axisymmetric)
-    peak = 2.0 if axisymmetric else 1.5  # developed profile with mean velocity 1
+    mean = 1.0 if port_half_width is None else \
+        (port_half_width / a) ** (2 if axisymmetric else 1)
+    peak = (2.0 if axisymmetric else 1.5) * mean  # developed profile with that mean
 
     def inflow(x):
         return np.vstack([np.zeros_like(x[0]), peak * (1.0 - (x[0] / a) ** 2)])
@@ -234,6 +239,28 @@ def seat_plane_pressure(sol: FlowSolution, *, reynolds_number: float) -> float:
     X, Z = np.meshgrid(x, zs)
     p = sol.pressure_at(np.vstack([X.ravel(), Z.ravel()])).reshape(X.shape)
     return float(np.mean((p + gradient * Z) @ w / w.sum()))
+
+
+def plenum_total_pressure(sol: FlowSolution) -> float:
+    """Upstream plenum total pressure: the energy-flux mean of ``p + |u|^2 / 2`` over the
+    inlet (the plenum's far boundary), ``int (p + |u|^2/2) (-u.n) / int (-u.n)``."""
+    from skfem import Functional
+
+    fbu = _facet_basis(sol, ("inlet",), "u")
+    fbp = fbu.with_element(sol.basis_p.elem)
+    axi = sol.problem.axisymmetric
+
+    def flux(w):
+        u = w["u"]
+        return -(u[0] * w.n[0] + u[1] * w.n[1]) * (w.x[0] if axi else 1.0)
+
+    def energy(w):
+        u = w["u"]
+        return (w["p"] + 0.5 * (u[0] ** 2 + u[1] ** 2)) * flux(w)
+
+    fields = dict(u=fbu.interpolate(sol.velocity), p=fbp.interpolate(sol.pressure))
+    return float(Functional(energy).assemble(fbu, **fields)
+                 / Functional(flux).assemble(fbu, **fields))
 
 
 def _facet_basis(sol, tags, element="u"):
@@ -310,12 +337,14 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
     check_inputs(section, reynolds_number)
     axi = section.kind == "axisymmetric"
     d = port_diameter_m(section)
+    plenum = getattr(section, "inlet", "developed") == "plenum"
+    port_half = 0.5 * float(section.port_width_m) / d if plenum else None
     mesh = mesh or MeshSettings()
     where = f"lift {section.lift_m * 1e3:.4g} mm ({section.kind}, Re {reynolds_number:g})"
     try:
         pmesh = mesh_section(section, mesh)
-        sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number), options=options,
-                         where=where)
+        sol = core.solve(_problem(pmesh.mesh, axi, port_half), float(reynolds_number),
+                         options=options, where=where)
     except NavierStokesConvergenceError as first:
         if retry_factor <= 1.0:
             raise
@@ -324,7 +353,7 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
         mesh = mesh.scaled(retry_factor)
         pmesh = mesh_section(section, mesh)
         try:
-            sol = core.solve(_problem(pmesh.mesh, axi), float(reynolds_number),
+            sol = core.solve(_problem(pmesh.mesh, axi, port_half), float(reynolds_number),
                              options=options, where=where)
         except NavierStokesConvergenceError as second:
             reached = max(first.reynolds_number_reached, second.reynolds_number_reached)
@@ -333,9 +362,13 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
                 f"at this lift on either mesh: {reached:.4g})",
                 reynolds_number_reached=reached,
                 reynolds_number_failed=second.reynolds_number_failed) from None
-    p_seat = seat_plane_pressure(sol, reynolds_number=float(reynolds_number))
     p_d = outlet_pressure(sol)
-    dp0 = p_seat + 0.5 - p_d
+    if plenum:  # dp0 = upstream plenum total pressure - outlet static pressure
+        p_seat = plenum_total_pressure(sol)
+        dp0 = p_seat - p_d
+    else:
+        p_seat = seat_plane_pressure(sol, reynolds_number=float(reynolds_number))
+        dp0 = p_seat + 0.5 - p_d
     if not dp0 > 0.0:
         raise NavierStokesConvergenceError(
             f"non-physical solution at {where}: dp0 / (rho U^2) = {dp0:.3g} <= 0")
@@ -416,6 +449,7 @@ def solve_backend(section, *, reynolds_number: float | None = None,
         "cd_port": res.cd_port, "cf": res.cf,
         "effective_force_area_momentum": res.force_area_momentum_m2 * k,
         "mesh_resolution": res.mesh_resolution,
+        "inlet": getattr(section, "inlet", "developed"),
     }
     return SectionFlow(effective_flow_area=res.effective_flow_area_m2 * k,
                        effective_force_area=res.effective_force_area_m2 * k,

@@ -1,0 +1,511 @@
+"""Backend "openfoam": steady RANS (k-omega SST) or laminar flow with OpenFOAM's simpleFoam.
+
+For each lift the :class:`geometry.sections.FlowSection` polygon is made non-dimensional with
+the port diameter ``d`` (lengths in ``d``, velocity in the reference velocity, kinematic
+pressure), meshed (:mod:`cfd.openfoam_mesh`: gmsh quads extruded one cell thick, or a 5 degree
+wedge), written as a case into its own temporary directory (:mod:`cfd.openfoam_case`), solved
+with ``simpleFoam`` until every initial residual is below its target, and read back:
+
+* ``inlet = "developed"`` (the section's inlet is the bottom of a port passage): the inlet
+  velocity is a developed profile with port mean velocity ``U_port = 1`` (laminar: Poiseuille;
+  RANS: 1/7 power law), ``Re = U_port d / nu``, and ``dp0 = p_mean(seat plane) + U_port^2 / 2
+  - p_d`` (``docs/interfaces.md``): ``p_mean(seat plane)`` is the linear fit of the section-mean
+  pressure against ``z`` over the developed part of the passage (from half a diameter above the
+  inlet to one diameter below the seat) evaluated at ``z = 0``; ``p_d = 0`` on the outlet.
+* ``inlet = "plenum"`` (the inlet is the far boundary of an upstream plenum): total pressure
+  ``P0 = 1/2`` at the inlet, ``p = 0`` at the outlet, so ``dp0 = 1/2`` and the ideal velocity
+  ``sqrt(2 dp0) = 1``; ``nu = d / Re`` (``Re`` is then based on the ideal velocity; the port
+  Reynolds number ``Cd Re`` is in ``info``).
+
+Then ``A_ef = Q / sqrt(2 dp0)`` (``Q`` the inlet flux) and ``A_fe = F / dp0`` with ``F`` the
+pressure force on the ``reed`` faces (owner-cell pressure, as OpenFOAM's zero-gradient patch
+value), in the units of :mod:`cfd.registry`. A run that does not reach its residual targets
+raises :class:`cfd.errors.FlowConvergenceError` naming the lift and keeps the case directory.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from cfd.errors import FlowConvergenceError, FlowError
+from cfd.openfoam_case import P0, CaseSettings, stop_now, write_case
+from cfd.openfoam_mesh import SizeZone, mesh_section, write_polymesh
+from cfd.registry import SectionFlow, port_area_3d, register_backend
+
+logger = logging.getLogger(__name__)
+
+BACKEND = "openfoam"
+TURBULENCE_MODELS = ("kOmegaSST", "laminar")
+INLETS = ("developed", "plenum")
+MESH_LEVELS = (0, 1, 2, 3)
+DEFAULT_MESH_LEVEL = 1
+#: refinement ratio between consecutive mesh levels (every size divided by it)
+LEVEL_RATIO = 1.5
+DEFAULT_REYNOLDS_NUMBER = 4.0e4
+#: initial-residual targets (every solved component: Ux, Uz, p, k, omega), checked on every
+#: iteration of the log; the wedge's out-of-plane component Uy is identically zero (no swirl)
+#: and its normalised residual is noise, so it is not checked
+RESIDUAL_TARGETS = {"U": 1e-5, "p": 1e-5, "k": 1e-5, "omega": 1e-5}
+DEFAULT_MAX_ITERATIONS = 4000
+INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
+                "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
+_DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912",
+                         "/usr/lib/openfoam/openfoam")
+
+
+_RESIDUAL = re.compile(r"Solving for (\w+), Initial residual = ([-+.\deE]+)")
+_TIME = re.compile(r"^Time = (\d+)")
+
+
+@dataclass(frozen=True)
+class OpenFoamInstall:
+    """Where OpenFOAM is: the solver executable, ``WM_PROJECT_DIR`` and the version."""
+
+    simple_foam: str
+    project_dir: str
+    version: str
+
+    def environment(self) -> dict:
+        env = dict(os.environ)
+        env["WM_PROJECT_DIR"] = self.project_dir
+        env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        return env
+
+
+@lru_cache(maxsize=1)
+def find_openfoam() -> OpenFoamInstall:
+    """The OpenFOAM installation, or :class:`cfd.errors.FlowError` saying how to install it."""
+    exe = shutil.which("simpleFoam")
+    candidates = [os.environ.get("WM_PROJECT_DIR", ""), *_DEFAULT_PROJECT_DIRS]
+    project = next((c for c in candidates if c and Path(c, "etc", "controlDict").is_file()), None)
+    if exe is None or project is None:
+        missing = "simpleFoam is not on PATH" if exe is None else \
+            "no OpenFOAM project directory (etc/controlDict) was found"
+        raise FlowError(f"flow backend 'openfoam': OpenFOAM not found ({missing}); "
+                        + INSTALL_HINT)
+    return OpenFoamInstall(simple_foam=exe, project_dir=project, version=_version(project))
+
+
+def openfoam_available() -> bool:
+    try:
+        find_openfoam()
+    except FlowError:
+        return False
+    return True
+
+
+def openfoam_version() -> str:
+    """The OpenFOAM version string (e.g. ``"v1912"``), for cache keys."""
+    return find_openfoam().version
+
+
+def _version(project_dir: str) -> str:
+    text = ""
+    bashrc = Path(project_dir, "etc", "bashrc")
+    if bashrc.is_file():
+        text = bashrc.read_text(errors="replace")
+    m = re.search(r"^export WM_PROJECT_VERSION=(\S+)", text, re.M)
+    return m.group(1) if m else "unknown"
+
+
+# ---------------------------------------------------------------------------------------------
+# set-up
+# ---------------------------------------------------------------------------------------------
+
+
+def reference_length_m(section) -> float:
+    """Port diameter ``d`` of a section (planar sections store ``d_2D = d / 2``)."""
+    d = getattr(section, "port_diameter_m", float("nan"))
+    if d is not None and math.isfinite(d) and d > 0.0:
+        return float(d)
+    width = float(section.port_width_m)
+    return 2.0 * width if section.kind == "planar" else width
+
+
+def check_options(section, *, reynolds_number, turbulence, inlet, mesh_level) -> None:
+    """:class:`FlowError` naming the field for options the backend does not solve."""
+    where = f"flow backend 'openfoam', section {section.name!r}"
+    if turbulence not in TURBULENCE_MODELS:
+        raise FlowError(f"{where}: [<valve>.flow] turbulence = {turbulence!r}: expected one of "
+                        f"{TURBULENCE_MODELS}")
+    if inlet not in INLETS:
+        raise FlowError(f"{where}: inlet = {inlet!r}: expected one of {INLETS}")
+    if mesh_level not in MESH_LEVELS:
+        raise FlowError(f"{where}: [<valve>.flow] mesh_level = {mesh_level!r}: expected one of "
+                        f"{MESH_LEVELS}")
+    re_ = float(reynolds_number)
+    if not (math.isfinite(re_) and 1.0 <= re_ <= 1e7):
+        raise FlowError(f"{where}: reynolds_number = {reynolds_number!r}: expected 1 to 1e7")
+    thickness = getattr(section, "plate_thickness_m", None)
+    if thickness is not None and not (math.isfinite(thickness) and thickness > 0.0):
+        raise FlowError(f"{where}: plate_thickness_m = {thickness!r}: expected > 0")
+    if "inlet" not in section.edge_tags or "outlet" not in section.edge_tags:
+        raise FlowError(f"{where}: the section needs edges tagged 'inlet' and 'outlet'")
+    v = np.asarray(section.vertices_m)
+    inlet_edges = [v[[i, (i + 1) % len(v)]] for i in section.edges_tagged("inlet")]
+    if inlet == "developed" and any(abs(e[0, 1] - e[1, 1]) > 1e-9 * section.size_m
+                                    for e in inlet_edges):
+        raise FlowError(f"{where}: a developed inlet must be horizontal (z = const)")
+
+
+def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone, ...]]:
+    """Background size and refinement zones (units of d) at mesh ``level``."""
+    f = LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
+    h = section.lift_m / scale
+    gap = min(h / 8.0, 0.03)
+    tags = section.edge_tags
+    near = tuple(i for i, t in enumerate(tags) if t in ("seat", "reed"))
+    walls = tuple(i for i, t in enumerate(tags) if t == "wall")
+    zones = [SizeZone(size=0.04 * f, radius=0.0, edges=walls, growth=0.15),
+             SizeZone(size=0.02 * f, radius=0.25, vertices=section.sharp_corners, growth=0.15),
+             SizeZone(size=0.4 * gap * f, radius=0.3 * gap, vertices=section.sharp_corners,
+                      growth=0.2)]
+    if near:
+        zones.append(SizeZone(size=gap * f, radius=1.2 * h, edges=near, growth=0.15))
+    return 0.25 * f, tuple(zones)
+
+
+def inlet_profile(face_x: np.ndarray, half_width: float, *, kind: str, laminar: bool):
+    """Axial velocity of a developed port flow with mean 1 at face centres ``face_x``."""
+    xi = np.clip(np.abs(face_x) / half_width, 0.0, 1.0)
+    if laminar:
+        return (2.0 if kind == "axisymmetric" else 1.5) * (1.0 - xi**2)
+    n = 7.0
+    peak = (n + 1.0) * (2.0 * n + 1.0) / (2.0 * n * n) if kind == "axisymmetric" \
+        else (n + 1.0) / n
+    return peak * (1.0 - xi) ** (1.0 / n)
+
+
+# ---------------------------------------------------------------------------------------------
+# solve
+# ---------------------------------------------------------------------------------------------
+
+
+def solve(section, *, reynolds_number: float | None = None, turbulence: str = "kOmegaSST",
+          inlet: str | None = None, mesh_level: int = DEFAULT_MESH_LEVEL,
+          max_iterations: int = DEFAULT_MAX_ITERATIONS, keep_case: bool = False,
+          work_dir: str | Path | None = None, **unused) -> SectionFlow:
+    """Solve one section with simpleFoam (registry signature, units of :mod:`cfd.registry`).
+
+    Args:
+        reynolds_number: ``U d / nu`` (developed: port mean velocity; plenum: the ideal
+            velocity ``sqrt(2 dp0 / rho)``); default ``DEFAULT_REYNOLDS_NUMBER``.
+        turbulence: ``"kOmegaSST"`` or ``"laminar"``.
+        inlet: ``"developed"`` or ``"plenum"``; default the section's ``inlet`` attribute
+            (``"developed"`` when it has none).
+        mesh_level: 0 (coarse) to 3; every size is divided by 1.5 per level; default 1.
+        max_iterations: SIMPLE iterations before the run counts as not converged.
+        keep_case: keep the case directory of a converged run (failed runs are always kept).
+        work_dir: parent of the temporary case directory (default the system temp dir).
+    """
+    if unused:
+        raise FlowError(f"flow backend 'openfoam': unknown options {sorted(unused)}")
+    install = find_openfoam()
+    inlet = inlet or getattr(section, "inlet", "developed")
+    re_ = DEFAULT_REYNOLDS_NUMBER if reynolds_number is None else float(reynolds_number)
+    check_options(section, reynolds_number=re_, turbulence=turbulence, inlet=inlet,
+                  mesh_level=mesh_level)
+    scale = reference_length_m(section)
+    started = time.perf_counter()
+    background, zones = mesh_zones(section, scale, mesh_level)
+    mesh = mesh_section(np.asarray(section.vertices_m) / scale, section.edge_tags,
+                        kind=section.kind, background=background, zones=zones,
+                        name=section.name)
+    laminar = turbulence == "laminar"
+    profile = None
+    if inlet == "developed":
+        half = section.port_width_m / 2.0 / scale
+        profile = inlet_profile(mesh.face_centres("inlet")[:, 0], half, kind=section.kind,
+                                laminar=laminar)
+        profile /= _mean_weighted(profile, mesh, "inlet")  # exact mean 1 on the faces
+    settings = CaseSettings(inlet=inlet, turbulence=turbulence, viscosity=1.0 / re_,
+                            max_iterations=int(max_iterations),
+                            residual_targets=_targets(laminar), inlet_velocity=profile)
+    parent = None if work_dir is None else str(work_dir)
+    case = Path(tempfile.mkdtemp(prefix=f"reedsim-openfoam-h{section.lift_m:.4g}-",
+                                 dir=parent))
+    write_polymesh(mesh, case)
+    write_case(case, mesh, settings)
+    log, record = _run(install, case, section, settings)
+    if not record["converged"]:
+        raise FlowConvergenceError(
+            f"openfoam, lift {section.lift_m:.6g} m ({section.name}, {section.kind}): simpleFoam "
+            f"did not reach the residual targets {settings.residual_targets} in "
+            f"{max_iterations} iterations (last initial residuals {record['residuals']}); case "
+            f"kept in {case}; last lines of {log.name}:\n{_tail(log)}")
+    result = read_results(case, mesh, section, scale, inlet=inlet, rans=not laminar)
+    elapsed = time.perf_counter() - started
+    info = {"backend": BACKEND, "openfoam_version": install.version, "turbulence": turbulence,
+            "inlet": inlet, "mesh_level": mesh_level, "cells": mesh.n_cells,
+            "iterations": record["iterations"], "residuals": record["residuals"],
+            "residual_targets": settings.residual_targets, "wall_time_s": round(elapsed, 2),
+            "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
+            "(y+ switching)", **result["info"]}
+    if keep_case:
+        info["case_dir"] = str(case)
+    else:
+        shutil.rmtree(case, ignore_errors=True)
+    return SectionFlow(effective_flow_area=result["a_ef"], effective_force_area=result["a_fe"],
+                       reynolds_number=re_, info=info)
+
+
+def _targets(laminar: bool) -> dict:
+    if laminar:
+        return {k: v for k, v in RESIDUAL_TARGETS.items() if k in ("U", "p")}
+    return dict(RESIDUAL_TARGETS)
+
+
+def _mean_weighted(values, mesh, patch):
+    areas = np.linalg.norm(mesh.face_area_vectors(patch), axis=1)
+    return float(np.sum(values * areas) / np.sum(areas))
+
+
+def _run(install: OpenFoamInstall, case: Path, section, settings) -> tuple[Path, dict]:
+    """Run simpleFoam, watching its log; stop it (write and end) at the residual targets."""
+    log = case / "log.simpleFoam"
+    monitor = ResidualMonitor(settings.residual_targets)
+    with open(log, "w", encoding="utf-8") as out, open(log, encoding="utf-8",
+                                                        errors="replace") as reader:
+        proc = subprocess.Popen([install.simple_foam, "-case", str(case)], stdout=out,
+                                stderr=subprocess.STDOUT, env=install.environment())
+        try:
+            while True:
+                done = proc.poll() is not None
+                if monitor.feed(reader.read()) and not monitor.stop_requested:
+                    stop_now(case)
+                    monitor.stop_requested = True
+                if done:
+                    monitor.feed(reader.read())
+                    break
+                time.sleep(0.1)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    if proc.returncode != 0:
+        raise FlowConvergenceError(
+            f"openfoam, lift {section.lift_m:.6g} m ({section.name}, {section.kind}): simpleFoam "
+            f"failed (exit code {proc.returncode}); case kept in {case}; last lines of "
+            f"{log.name}:\n{_tail(log)}")
+    return log, monitor.record()
+
+
+class ResidualMonitor:
+    """Reads a simpleFoam log incrementally; converged once an iteration has every initial
+    residual (first solve of each field per iteration) below its target."""
+
+    def __init__(self, targets: dict):
+        self.targets = dict(targets)
+        self.buffer = ""
+        self.current: dict = {}
+        self.last: dict = {}
+        self.iteration = 0
+        self.converged_at: int | None = None
+        self.stop_requested = False
+
+    def feed(self, text: str) -> bool:
+        self.buffer += text
+        *lines, self.buffer = self.buffer.split("\n")
+        for line in lines:
+            m = _TIME.match(line)
+            if m:
+                self._close()
+                self.iteration = int(m.group(1))
+                continue
+            r = _RESIDUAL.search(line)
+            if r:
+                self.current.setdefault(r.group(1), float(r.group(2)))
+            elif line.startswith("ExecutionTime"):
+                self._close()
+        return self.converged_at is not None
+
+    def _close(self):
+        if not self.current:
+            return
+        self.last = self.current
+        self.current = {}
+        if self.converged_at is None and self._below(self.last):
+            self.converged_at = self.iteration
+
+    def _below(self, res: dict) -> bool:
+        for name, target in self.targets.items():
+            if name == "U":
+                values = [v for c, v in res.items() if c in ("Ux", "Uz")]
+            else:
+                values = [res[name]] if name in res else []
+            if not values or max(values) > target:
+                return False
+        return True
+
+    def record(self) -> dict:
+        self._close()
+        return {"iterations": self.converged_at if self.converged_at else self.iteration,
+                "residuals": self.last, "converged": self.converged_at is not None}
+
+
+def _tail(path: Path, n: int = 15) -> str:
+    lines = path.read_text(errors="replace").splitlines()
+    return "\n".join(lines[-n:])
+
+
+
+
+# ---------------------------------------------------------------------------------------------
+# post-processing
+# ---------------------------------------------------------------------------------------------
+
+
+def read_results(case: Path, mesh, section, scale: float, *, inlet: str, rans: bool) -> dict:
+    """A_ef, A_fe (registry units) and diagnostics from the last time directory."""
+    time_dir = max((p for p in case.iterdir() if p.is_dir() and _is_number(p.name)
+                    and float(p.name) > 0), key=lambda p: float(p.name))
+    p = read_internal_scalar(time_dir / "p", mesh.n_cells)
+    phi_in = read_patch_scalar(time_dir / "phi", "inlet", len(mesh.patch_faces("inlet")))
+    factor = mesh.sector_factor
+    q = -float(np.sum(phi_in)) * factor  # inflow is negative flux through the inlet
+    if inlet == "plenum":
+        dp0 = P0
+        seat_pressure = None
+    else:
+        seat_pressure = seat_plane_pressure(mesh, p, section, scale)
+        u_port = q / (section_port_area(section, scale))
+        dp0 = seat_pressure + 0.5 * u_port**2
+    if not dp0 > 0.0:
+        raise FlowConvergenceError(f"openfoam, lift {section.lift_m:.6g} m: dp0 = {dp0:g} "
+                                   f"<= 0 (case {case})")
+    force = 0.0
+    if "reed" in mesh.patches:
+        sz = mesh.face_area_vectors("reed")[:, 2]
+        force = float(np.sum(p[mesh.patch_owner("reed")] * sz)) * factor
+    a_ef = q / math.sqrt(2.0 * dp0)
+    a_fe = force / dp0
+    if section.kind == "planar":  # the half-section per unit depth -> full section
+        a_ef, a_fe, q = 2.0 * a_ef, 2.0 * a_fe, 2.0 * q
+    length_power = 2 if section.kind == "axisymmetric" else 1
+    port = section_port_area(section, scale) * (2.0 if section.kind == "planar" else 1.0)
+    info = {"dp0_nondim": dp0, "flow_rate_nondim": q, "cd_port": a_ef / port,
+            "cf_port": a_fe / port}
+    if seat_pressure is not None:
+        info["seat_pressure_nondim"] = seat_pressure
+    if rans:
+        info["y_plus"] = read_y_plus(case)
+    return {"a_ef": a_ef * scale**length_power, "a_fe": a_fe * scale**length_power,
+            "info": info}
+
+
+def section_port_area(section, scale: float) -> float:
+    """Port cross-section of the half-section mesh (axisymmetric: 3D; planar: half width)."""
+    if section.kind == "axisymmetric":
+        return math.pi * (section.port_width_m / scale) ** 2 / 4.0
+    return section.port_width_m / scale / 2.0
+
+
+def seat_plane_pressure(mesh, p, section, scale) -> float:
+    """Section-mean pressure of the developed passage, fitted linearly in z, at z = 0."""
+    v = np.asarray(section.vertices_m) / scale
+    z_inlet = float(min(v[[i, (i + 1) % len(v)], 1].min() for i in section.edges_tagged("inlet")))
+    half = section.port_width_m / 2.0 / scale
+    lo, hi = z_inlet + 0.5, -1.0
+    if hi - lo < 0.5:
+        raise FlowError(f"openfoam, section {section.name!r}: the port passage is too short "
+                        "for a developed inlet (needs >= 2 port diameters); use inlet 'plenum'")
+    x, z = mesh.cell_centres_2d[:, 0], mesh.cell_centres_2d[:, 1]
+    w = mesh.cell_areas_2d * (x if section.kind == "axisymmetric" else 1.0)
+    edges = np.linspace(lo, hi, 9)
+    zc, pc = [], []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        sel = (z >= a) & (z < b) & (x < half)
+        if np.any(sel):
+            zc.append(np.sum(w[sel] * z[sel]) / np.sum(w[sel]))
+            pc.append(np.sum(w[sel] * p[sel]) / np.sum(w[sel]))
+    slope, intercept = np.polyfit(zc, pc, 1)
+    return float(intercept)
+
+
+def read_y_plus(case: Path) -> dict:
+    """``{patch: {min, max, mean}}`` from the yPlus function object's last line per patch."""
+    out: dict = {}
+    for path in sorted(case.glob("postProcessing/yPlus/*/yPlus.dat")):
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            parts = line.split()
+            if len(parts) >= 5:
+                out[parts[1]] = {"min": float(parts[2]), "max": float(parts[3]),
+                                 "mean": float(parts[4])}
+    return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _list_after(text: str, start: int, kind: str, n: int) -> np.ndarray:
+    m = re.compile(r"(uniform|nonuniform\s+List<" + kind + r">)\s*").match(text, start)
+    if m is None:
+        raise FlowError(f"cannot read an OpenFOAM field value at offset {start}")
+    pos = m.end()
+    if m.group(1) == "uniform":
+        value = float(re.match(r"([-+.\deE]+)", text[pos:]).group(1))
+        return np.full(n, value)
+    count = re.match(r"(\d+)\s*\(", text[pos:])
+    body_start = pos + count.end()
+    body_end = text.index(")", body_start)
+    values = np.array(text[body_start:body_end].split(), dtype=float)
+    if len(values) != int(count.group(1)):
+        raise FlowError("OpenFOAM field list length mismatch")
+    return values
+
+
+def read_internal_scalar(path: Path, n: int) -> np.ndarray:
+    text = path.read_text()
+    start = text.index("internalField") + len("internalField")
+    while text[start].isspace():
+        start += 1
+    values = _list_after(text, start, "scalar", n)
+    if len(values) != n:
+        raise FlowError(f"{path}: {len(values)} values for {n} cells")
+    return values
+
+
+def read_patch_scalar(path: Path, patch: str, n: int) -> np.ndarray:
+    text = path.read_text()
+    bf = text.index("boundaryField")
+    m = re.compile(r"\n\s*" + re.escape(patch) + r"\s*\n\s*\{").search(text, bf)
+    if m is None:
+        raise FlowError(f"{path}: no patch {patch!r}")
+    v = re.compile(r"\bvalue\s+").search(text, m.end())
+    return _list_after(text, v.end(), "scalar", n)
+
+
+def zero_lift_force_area(kind: str, port_diameter_m: float, seat_land_width_m: float) -> float:
+    """Viscous limit ``A_port + kappa A_land`` (lubrication over the land, as navier_stokes)."""
+    d, s = port_diameter_m, seat_land_width_m
+    if kind == "planar":
+        return port_area_3d(d) + 0.5 * math.pi * d * s
+    ri, ro = d / 2.0, d / 2.0 + s
+    if s <= 0.0:
+        return port_area_3d(d)
+    kappa = 1.0 / (2.0 * math.log(ro / ri)) - ri**2 / (ro**2 - ri**2)
+    return port_area_3d(d) + kappa * math.pi * (ro**2 - ri**2)
+
+
+register_backend(BACKEND, solve, sections=("axisymmetric", "planar"), viscous=True,
+                 zero_lift_force_area=zero_lift_force_area,
+                 description="steady RANS k-omega SST or laminar, OpenFOAM simpleFoam")

@@ -1,0 +1,244 @@
+"""OpenFOAM case dictionaries for one steady incompressible section solve (simpleFoam).
+
+One concept: given a :class:`cfd.openfoam_mesh.FoamMesh` and the set-up (inlet kind,
+turbulence model, viscosity, inlet profile), write ``0/``, ``constant/`` and ``system/`` of a
+case. Everything is non-dimensional (lengths in port diameters, velocity in the reference
+velocity, kinematic pressure ``p / rho``); :mod:`cfd.openfoam` scales the results back.
+
+Boundary conditions:
+
+* inlet ``"developed"``: ``U`` fixed to the given face velocities (developed profile with port
+  mean velocity 1), ``p`` zero gradient;
+* inlet ``"plenum"``: ``p`` total pressure ``P0`` (= 1/2, so the ideal velocity
+  ``sqrt(2 dp0)`` is 1), ``U`` pressureInletOutletVelocity;
+* outlet: ``p = 0``, ``U`` inletOutlet (entrainment enters with zero velocity);
+* walls (``wall``, ``seat``, ``reed``): no slip, ``p`` zero gradient; RANS: kqRWallFunction,
+  omegaWallFunction, nutkWallFunction (y+ switching: viscous sub-layer below y+ ~ 11, log layer
+  above);
+* symmetry: ``symmetry``; planar sides ``empty``; axisymmetric sides ``wedge``.
+
+Inlet turbulence: intensity ``TURBULENT_INTENSITY`` of the patch velocity, mixing length
+``MIXING_LENGTH`` port diameters (turbulentIntensityKineticEnergyInlet,
+turbulentMixingLengthFrequencyInlet); the same values as initial field and as the entrained
+ambient state at the outlet (based on the reference velocity).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cfd.openfoam_mesh import WALL_TAGS, FoamMesh, foam_header
+
+#: total pressure of the plenum inlet (kinematic, outlet static 0): ideal velocity 1
+P0 = 0.5
+TURBULENT_INTENSITY = 0.05
+MIXING_LENGTH = 0.07  # port diameters
+BETA_STAR = 0.09
+
+
+@dataclass(frozen=True)
+class CaseSettings:
+    """What a case solves (all non-dimensional)."""
+
+    inlet: str  # "developed" or "plenum"
+    turbulence: str  # "kOmegaSST" or "laminar"
+    viscosity: float  # kinematic, 1 / Re
+    max_iterations: int
+    residual_targets: dict  # field -> initial-residual target
+    inlet_velocity: np.ndarray | None = None  # (n_inlet_faces,) axial velocity, developed
+
+
+def ambient_turbulence() -> tuple[float, float]:
+    """``(k, omega)`` at intensity ``TURBULENT_INTENSITY`` of velocity 1 and ``MIXING_LENGTH``."""
+    k = 1.5 * TURBULENT_INTENSITY**2
+    omega = np.sqrt(k) / (BETA_STAR**0.25 * MIXING_LENGTH)
+    return float(k), float(omega)
+
+
+def write_case(case_dir: Path, mesh: FoamMesh, settings: CaseSettings) -> None:
+    case_dir = Path(case_dir)
+    for sub in ("0", "constant", "system"):
+        (case_dir / sub).mkdir(parents=True, exist_ok=True)
+    rans = settings.turbulence != "laminar"
+    patches = {name: ptype for name, (ptype, _, _) in mesh.patches.items()}
+    _write(case_dir / "0" / "U", foam_header("volVectorField", "U", "0")
+           + _field("[0 1 -1 0 0 0 0]", "uniform (0 0 0)", _u_bcs(patches, settings)))
+    _write(case_dir / "0" / "p", foam_header("volScalarField", "p", "0")
+           + _field("[0 2 -2 0 0 0 0]", "uniform 0", _p_bcs(patches, settings)))
+    if rans:
+        k, omega = ambient_turbulence()
+        for name, dims, value, bcs in (
+                ("k", "[0 2 -2 0 0 0 0]", k, _k_bcs(patches, k)),
+                ("omega", "[0 0 -1 0 0 0 0]", omega, _omega_bcs(patches, omega)),
+                ("nut", "[0 2 -1 0 0 0 0]", 0.0, _nut_bcs(patches))):
+            _write(case_dir / "0" / name, foam_header("volScalarField", name, "0")
+                   + _field(dims, f"uniform {value!r}", bcs))
+    _write(case_dir / "constant" / "transportProperties",
+           foam_header("dictionary", "transportProperties", "constant")
+           + f"transportModel Newtonian;\nnu [0 2 -1 0 0 0 0] {settings.viscosity!r};\n")
+    model = ("simulationType laminar;\n" if not rans else
+             "simulationType RAS;\nRAS\n{\n    RASModel kOmegaSST;\n    turbulence on;\n"
+             "    printCoeffs off;\n}\n")
+    _write(case_dir / "constant" / "turbulenceProperties",
+           foam_header("dictionary", "turbulenceProperties", "constant") + model)
+    _write(case_dir / "system" / "controlDict", _control_dict(settings, patches, rans))
+    _write(case_dir / "system" / "fvSchemes", _fv_schemes(rans))
+    _write(case_dir / "system" / "fvSolution", _fv_solution(settings, rans))
+
+
+def _write(path: Path, text: str) -> None:
+    path.write_text(text, encoding="utf-8")
+
+
+def _field(dims: str, internal: str, bcs: dict) -> str:
+    body = "\n".join(f"    {name}\n    {{\n{_indent(bc)}\n    }}" for name, bc in bcs.items())
+    return (f"dimensions {dims};\n\ninternalField {internal};\n\n"
+            f"boundaryField\n{{\n{body}\n}}\n")
+
+
+def _indent(text: str) -> str:
+    return "\n".join("        " + line for line in text.strip().splitlines())
+
+
+def _constraint(ptype: str) -> str | None:
+    if ptype in ("empty", "wedge", "symmetry"):
+        return f"type {ptype};"
+    return None
+
+
+def _u_bcs(patches, settings):
+    out = {}
+    for name, ptype in patches.items():
+        bc = _constraint(ptype)
+        if bc is None:
+            if name in WALL_TAGS:
+                bc = "type noSlip;"
+            elif name == "inlet" and settings.inlet == "developed":
+                u = np.asarray(settings.inlet_velocity, dtype=float)
+                values = "\n".join(f"(0 0 {float(x):.12g})" for x in u)
+                bc = f"type fixedValue;\nvalue nonuniform List<vector> {len(u)}\n(\n{values}\n);"
+            elif name == "inlet":
+                bc = "type pressureInletOutletVelocity;\nvalue uniform (0 0 0);"
+            else:
+                bc = "type inletOutlet;\ninletValue uniform (0 0 0);\nvalue uniform (0 0 0);"
+        out[name] = bc
+    return out
+
+
+def _p_bcs(patches, settings):
+    out = {}
+    for name, ptype in patches.items():
+        bc = _constraint(ptype)
+        if bc is None:
+            if name == "inlet" and settings.inlet == "plenum":
+                bc = f"type totalPressure;\np0 uniform {P0!r};\nvalue uniform {P0!r};"
+            elif name == "outlet":
+                bc = "type fixedValue;\nvalue uniform 0;"
+            else:
+                bc = "type zeroGradient;"
+        out[name] = bc
+    return out
+
+
+def _k_bcs(patches, k):
+    out = {}
+    for name, ptype in patches.items():
+        bc = _constraint(ptype)
+        if bc is None:
+            if name in WALL_TAGS:
+                bc = f"type kqRWallFunction;\nvalue uniform {k!r};"
+            elif name == "inlet":
+                bc = (f"type turbulentIntensityKineticEnergyInlet;\n"
+                      f"intensity {TURBULENT_INTENSITY!r};\nvalue uniform {k!r};")
+            else:
+                bc = f"type inletOutlet;\ninletValue uniform {k!r};\nvalue uniform {k!r};"
+        out[name] = bc
+    return out
+
+
+def _omega_bcs(patches, omega):
+    out = {}
+    for name, ptype in patches.items():
+        bc = _constraint(ptype)
+        if bc is None:
+            if name in WALL_TAGS:
+                bc = f"type omegaWallFunction;\nvalue uniform {omega!r};"
+            elif name == "inlet":
+                bc = (f"type turbulentMixingLengthFrequencyInlet;\n"
+                      f"mixingLength {MIXING_LENGTH!r};\nvalue uniform {omega!r};")
+            else:
+                bc = (f"type inletOutlet;\ninletValue uniform {omega!r};\n"
+                      f"value uniform {omega!r};")
+        out[name] = bc
+    return out
+
+
+def _nut_bcs(patches):
+    out = {}
+    for name, ptype in patches.items():
+        bc = _constraint(ptype)
+        if bc is None:
+            bc = ("type nutkWallFunction;\nvalue uniform 0;" if name in WALL_TAGS
+                  else "type calculated;\nvalue uniform 0;")
+        out[name] = bc
+    return out
+
+
+def stop_now(case_dir: Path) -> None:
+    """Ask the running solver to write the current iteration and stop (``stopAt writeNow``;
+    the controlDict is re-read every iteration)."""
+    path = Path(case_dir) / "system" / "controlDict"
+    text = path.read_text(encoding="utf-8").replace("stopAt endTime;", "stopAt writeNow;")
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+
+
+def _control_dict(settings, patches, rans):
+    n = int(settings.max_iterations)
+    walls = " ".join(p for p in patches if p in WALL_TAGS)
+    fo = ""
+    if rans:
+        fo = ("    yPlus\n    {\n        type yPlus;\n"
+              '        libs ("libfieldFunctionObjects.so");\n'
+              "        writeControl writeTime;\n    }\n")
+    return (foam_header("dictionary", "controlDict", "system")
+            + f"application simpleFoam;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\n"
+            f"endTime {n};\ndeltaT 1;\nwriteControl timeStep;\nwriteInterval {n};\n"
+            "purgeWrite 0;\nwriteFormat ascii;\nwritePrecision 12;\nwriteCompression off;\n"
+            "timeFormat general;\ntimePrecision 8;\nrunTimeModifiable true;\n"
+            "OptimisationSwitches\n{\n    fileModificationSkew 0;\n"
+            "    fileModificationChecking timeStamp;\n}\n"
+            f"// walls: {walls}\nfunctions\n{{\n{fo}}}\n")
+
+
+def _fv_schemes(rans):
+    turb = ("    div(phi,k) bounded Gauss limitedLinear 1;\n"
+            "    div(phi,omega) bounded Gauss limitedLinear 1;\n") if rans else ""
+    return (foam_header("dictionary", "fvSchemes", "system")
+            + "ddtSchemes\n{\n    default steadyState;\n}\n"
+            "gradSchemes\n{\n    default cellLimited Gauss linear 1;\n}\n"
+            "divSchemes\n{\n    default none;\n"
+            "    div(phi,U) bounded Gauss linearUpwind grad(U);\n" + turb
+            + "    div((nuEff*dev2(T(grad(U))))) Gauss linear;\n}\n"
+            "laplacianSchemes\n{\n    default Gauss linear limited corrected 0.5;\n}\n"
+            "interpolationSchemes\n{\n    default linear;\n}\n"
+            "snGradSchemes\n{\n    default limited corrected 0.5;\n}\n"
+            "wallDist\n{\n    method meshWave;\n}\n")
+
+
+def _fv_solution(settings, rans):
+    fields = '"(U|k|omega)"' if rans else "U"
+    return (foam_header("dictionary", "fvSolution", "system")
+            + "solvers\n{\n"
+            "    p\n    {\n        solver GAMG;\n        smoother GaussSeidel;\n"
+            "        tolerance 1e-9;\n        relTol 0.05;\n    }\n"
+            f"    {fields}\n    {{\n        solver smoothSolver;\n"
+            "        smoother symGaussSeidel;\n        tolerance 1e-10;\n        relTol 0.1;\n"
+            "    }\n}\n"
+            "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n    consistent yes;\n}\n"
+            "relaxationFactors\n{\n    equations\n    {\n        U 0.8;\n"
+            "        \".*\" 0.7;\n    }\n}\n")

@@ -11,12 +11,16 @@ free).
   reservoir (Borda; ``Cc = 1/2`` in an infinite reservoir).
 
 ``lift_m`` of these sections is the opening half-width the contraction coefficient refers to.
+
+* :func:`plenum_orifice`: a port without reed through a plate, fed from a plenum (the
+  thin-plate orifice and the short tube used to validate the ``openfoam`` backend).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from cfd.errors import FlowError
 from geometry.sections import FlowSection
 
 
@@ -82,3 +86,31 @@ def von_mises_slot_cc(opening_ratio: float) -> float:
             break
         cc = new
     return float(cc)
+
+
+def plenum_orifice(*, port_diameter_m: float = 1.0, plate_thickness_m: float,
+                   kind: str = "axisymmetric", plenum_radius_ratio: float = 4.0,
+                   upstream_length_ratio: float = 3.0,
+                   downstream_length_ratio: float = 6.0) -> FlowSection:
+    """A sharp-edged port (no reed) of diameter ``d`` through a plate of thickness ``t``, fed
+    from an upstream plenum and discharging into a downstream plenum (half-domain, CCW).
+
+    ``t / d`` small is the thin-plate orifice, ``t / d = 2`` the short tube of Lichtarowicz,
+    Duggins & Markland (J. Mech. Eng. Sci. 7 (1965) 210-219). The upstream plenum (radius
+    ``plenum_radius_ratio d``, depth ``upstream_length_ratio d``) has the ``inlet`` at its far
+    end; the downstream plenum (same radius, height ``downstream_length_ratio d``) is bounded
+    by ``outlet`` edges; the plate faces and the bore are ``wall``. ``lift_m`` is the port
+    radius (the section has no reed). Planar: the same layout with port width ``d``.
+    """
+    d = float(port_diameter_m)
+    t = float(plate_thickness_m)
+    for name, value in (("port_diameter_m", d), ("plate_thickness_m", t)):
+        if not (np.isfinite(value) and value > 0.0):
+            raise FlowError(f"plenum_orifice: {name} = {value!r}: expected a number > 0")
+    a, rp = d / 2.0, plenum_radius_ratio * d
+    zu, zd = -t - upstream_length_ratio * d, downstream_length_ratio * d
+    verts = [(0.0, zu), (rp, zu), (rp, -t), (a, -t), (a, 0.0), (rp, 0.0), (rp, zd), (0.0, zd)]
+    tags = ("inlet", "wall", "wall", "wall", "wall", "outlet", "outlet", "symmetry")
+    return FlowSection(kind=kind, lift_m=a, port_width_m=d, reed_width_m=0.0, land_width_m=0.0,
+                       vertices_m=np.array(verts), edge_tags=tags, sharp_corners=(3, 4),
+                       name=f"plenum_orifice_t{t / d:.3g}d", port_diameter_m=d)

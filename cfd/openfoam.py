@@ -54,10 +54,20 @@ DEFAULT_MESH_LEVEL = 1
 #: refinement ratio between consecutive mesh levels (every size divided by it)
 LEVEL_RATIO = 1.5
 DEFAULT_REYNOLDS_NUMBER = 4.0e4
-#: initial-residual targets (every solved component: Ux, Uz, p, k, omega), checked on every
-#: iteration of the log; the wedge's out-of-plane component Uy is identically zero (no swirl)
-#: and its normalised residual is noise, so it is not checked
-RESIDUAL_TARGETS = {"U": 1e-5, "p": 1e-5, "k": 1e-5, "omega": 1e-5}
+#: shortest port passage of a developed inlet [port diameters]
+MIN_PASSAGE = 2.0
+#: largest lift / port diameter of a reed section
+MAX_LIFT_RATIO = 1.0
+#: convergence (checked on every iteration of the log): every initial residual below its
+#: ceiling (all solved components: Ux, Uz, p, k, omega; the wedge's out-of-plane component Uy
+#: is identically zero without swirl and its normalised residual is noise, so it is not
+#: checked) AND the inlet flux and the reed pressure force steady: (max - min) / |mean| over
+#: the last STEADY_WINDOW iterations below STEADY_TOLERANCE. The residuals of separated jet
+#: flows in large plenums stall near 1e-3 (quiescent regions) while the integrals are steady to
+#: 1e-5, so the integrals are the real criterion and the ceilings catch divergence.
+RESIDUAL_TARGETS = {"U": 1e-2, "p": 1e-4, "k": 1e-2, "omega": 1e-2}
+STEADY_WINDOW = 200
+STEADY_TOLERANCE = 1e-4
 DEFAULT_MAX_ITERATIONS = 4000
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
@@ -67,6 +77,7 @@ _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912"
 
 _RESIDUAL = re.compile(r"Solving for (\w+), Initial residual = ([-+.\deE]+)")
 _TIME = re.compile(r"^Time = (\d+)")
+_INTEGRAL = re.compile(r"^\s+(?:sum|areaIntegrate)\((\w+)\) of \w+ = ([-+.\deE]+)")
 
 
 @dataclass(frozen=True)
@@ -145,6 +156,11 @@ def check_options(section, *, reynolds_number, turbulence, inlet, mesh_level) ->
     if mesh_level not in MESH_LEVELS:
         raise FlowError(f"{where}: [<valve>.flow] mesh_level = {mesh_level!r}: expected one of "
                         f"{MESH_LEVELS}")
+    lift_ratio = float(section.lift_m) / reference_length_m(section)
+    if section.name == "reed" and lift_ratio > MAX_LIFT_RATIO:
+        raise FlowError(f"{where}: lift_m = {section.lift_m:g} m is {lift_ratio:.3g} port "
+                        f"diameters; the openfoam set-up (gap refinement, outlet 3 d beyond the "
+                        f"reed) is made for lifts up to {MAX_LIFT_RATIO:g} d")
     re_ = float(reynolds_number)
     if not (math.isfinite(re_) and 1.0 <= re_ <= 1e7):
         raise FlowError(f"{where}: reynolds_number = {reynolds_number!r}: expected 1 to 1e7")
@@ -158,23 +174,50 @@ def check_options(section, *, reynolds_number, turbulence, inlet, mesh_level) ->
     if inlet == "developed" and any(abs(e[0, 1] - e[1, 1]) > 1e-9 * section.size_m
                                     for e in inlet_edges):
         raise FlowError(f"{where}: a developed inlet must be horizontal (z = const)")
+    if inlet == "developed":
+        z_inlet = min(float(e[:, 1].min()) for e in inlet_edges)
+        if -z_inlet < MIN_PASSAGE * reference_length_m(section):
+            raise FlowError(f"{where}: the port passage ({-z_inlet:g} m) is too short for a "
+                            f"developed inlet (needs >= {MIN_PASSAGE:g} port diameters: the "
+                            "seat pressure is fitted between 0.5 d above the inlet and 1 d "
+                            "below the seat); use inlet 'plenum'")
+
+
+@dataclass(frozen=True)
+class MeshSizes:
+    """Cell sizes of mesh level 1 in port diameters; level n divides them by 1.5^(n-1)."""
+
+    background: float = 0.25  # far field of the plenums
+    wall: float = 0.04  # along walls
+    jet: float = 0.02  # within jet_radius of the sharp edges (shear layers, vena contracta)
+    jet_radius: float = 0.25
+    corner: float = 0.005  # at the sharp edges, within corner_radius
+    corner_radius: float = 0.02
+    gap_cells: float = 8.0  # cells across the reed gap
+    gap_max: float = 0.03  # gap cell size cap at large lift
+
+
+MESH_SIZES = MeshSizes()
 
 
 def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone, ...]]:
     """Background size and refinement zones (units of d) at mesh ``level``."""
+    m = MESH_SIZES
     f = LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
     h = section.lift_m / scale
-    gap = min(h / 8.0, 0.03)
+    gap = min(h / m.gap_cells, m.gap_max)
     tags = section.edge_tags
     near = tuple(i for i, t in enumerate(tags) if t in ("seat", "reed"))
     walls = tuple(i for i, t in enumerate(tags) if t == "wall")
-    zones = [SizeZone(size=0.04 * f, radius=0.0, edges=walls, growth=0.15),
-             SizeZone(size=0.02 * f, radius=0.25, vertices=section.sharp_corners, growth=0.15),
-             SizeZone(size=0.4 * gap * f, radius=0.3 * gap, vertices=section.sharp_corners,
-                      growth=0.2)]
+    corner = min(m.corner, 0.4 * gap)
+    zones = [SizeZone(size=m.wall * f, radius=0.0, edges=walls, growth=0.15),
+             SizeZone(size=m.jet * f, radius=m.jet_radius, vertices=section.sharp_corners,
+                      growth=0.15),
+             SizeZone(size=corner * f, radius=m.corner_radius, vertices=section.sharp_corners,
+                      growth=0.15)]
     if near:
         zones.append(SizeZone(size=gap * f, radius=1.2 * h, edges=near, growth=0.15))
-    return 0.25 * f, tuple(zones)
+    return m.background * f, tuple(zones)
 
 
 def inlet_profile(face_x: np.ndarray, half_width: float, *, kind: str, laminar: bool):
@@ -212,11 +255,14 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     """
     if unused:
         raise FlowError(f"flow backend 'openfoam': unknown options {sorted(unused)}")
-    install = find_openfoam()
     inlet = inlet or getattr(section, "inlet", "developed")
     re_ = DEFAULT_REYNOLDS_NUMBER if reynolds_number is None else float(reynolds_number)
     check_options(section, reynolds_number=re_, turbulence=turbulence, inlet=inlet,
                   mesh_level=mesh_level)
+    if not (isinstance(max_iterations, int) and max_iterations >= 1):
+        raise FlowError(f"flow backend 'openfoam': max_iterations = {max_iterations!r}: "
+                        "expected an integer >= 1")
+    install = find_openfoam()
     scale = reference_length_m(section)
     started = time.perf_counter()
     background, zones = mesh_zones(section, scale, mesh_level)
@@ -242,17 +288,23 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     if not record["converged"]:
         raise FlowConvergenceError(
             f"openfoam, lift {section.lift_m:.6g} m ({section.name}, {section.kind}): simpleFoam "
-            f"did not reach the residual targets {settings.residual_targets} in "
-            f"{max_iterations} iterations (last initial residuals {record['residuals']}); case "
+            f"did not converge (residual ceilings {settings.residual_targets}, inlet flux and "
+            f"reed force steady to {STEADY_TOLERANCE:g} over {STEADY_WINDOW} iterations) in "
+            f"{max_iterations} iterations (last initial residuals {record['residuals']}, "
+            f"integral spread "
+            f"{record['integral_spread']}); case "
             f"kept in {case}; last lines of {log.name}:\n{_tail(log)}")
     result = read_results(case, mesh, section, scale, inlet=inlet, rans=not laminar)
     elapsed = time.perf_counter() - started
     info = {"backend": BACKEND, "openfoam_version": install.version, "turbulence": turbulence,
             "inlet": inlet, "mesh_level": mesh_level, "cells": mesh.n_cells,
             "iterations": record["iterations"], "residuals": record["residuals"],
+            "integral_spread": record["integral_spread"],
             "residual_targets": settings.residual_targets, "wall_time_s": round(elapsed, 2),
             "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
-            "(y+ switching)", **result["info"]}
+            "(y+ switching)", **result["info"],
+            "table_note": f"openfoam: OpenFOAM {install.version} simpleFoam, turbulence "
+            f"{turbulence}, inlet {inlet}, mesh level {mesh_level}"}
     if keep_case:
         info["case_dir"] = str(case)
     else:
@@ -303,15 +355,18 @@ def _run(install: OpenFoamInstall, case: Path, section, settings) -> tuple[Path,
 
 
 class ResidualMonitor:
-    """Reads a simpleFoam log incrementally; converged once an iteration has every initial
-    residual (first solve of each field per iteration) below its target."""
+    """Reads a simpleFoam log incrementally and decides convergence (see RESIDUAL_TARGETS)."""
 
-    def __init__(self, targets: dict):
+    def __init__(self, targets: dict, *, window: int = STEADY_WINDOW,
+                 tolerance: float = STEADY_TOLERANCE):
         self.targets = dict(targets)
+        self.window, self.tolerance = window, tolerance
         self.buffer = ""
         self.current: dict = {}
         self.last: dict = {}
+        self.integrals: dict = {}  # name -> list of values, one per iteration
         self.iteration = 0
+        self.spread: dict = {}
         self.converged_at: int | None = None
         self.stop_requested = False
 
@@ -327,6 +382,10 @@ class ResidualMonitor:
             r = _RESIDUAL.search(line)
             if r:
                 self.current.setdefault(r.group(1), float(r.group(2)))
+                continue
+            v = _INTEGRAL.match(line)
+            if v:
+                self.integrals.setdefault(v.group(1), []).append(float(v.group(2)))
             elif line.startswith("ExecutionTime"):
                 self._close()
         return self.converged_at is not None
@@ -336,7 +395,11 @@ class ResidualMonitor:
             return
         self.last = self.current
         self.current = {}
-        if self.converged_at is None and self._below(self.last):
+        self.spread = {name: _spread(values[-self.window:])
+                       for name, values in self.integrals.items()}
+        if (self.converged_at is None and self._below(self.last)
+                and min((len(v) for v in self.integrals.values()), default=0) >= self.window
+                and all(s <= self.tolerance for s in self.spread.values())):
             self.converged_at = self.iteration
 
     def _below(self, res: dict) -> bool:
@@ -352,10 +415,17 @@ class ResidualMonitor:
     def record(self) -> dict:
         self._close()
         return {"iterations": self.converged_at if self.converged_at else self.iteration,
-                "residuals": self.last, "converged": self.converged_at is not None}
+                "residuals": self.last, "converged": self.converged_at is not None,
+                "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()}}
 
 
-def _tail(path: Path, n: int = 15) -> str:
+def _spread(values) -> float:
+    a = np.asarray(values, dtype=float)
+    scale = abs(float(a.mean())) if a.size else 0.0
+    return float((a.max() - a.min()) / scale) if scale > 0.0 else float("inf")
+
+
+def _tail(path: Path, n: int = 25) -> str:
     lines = path.read_text(errors="replace").splitlines()
     return "\n".join(lines[-n:])
 
@@ -418,9 +488,6 @@ def seat_plane_pressure(mesh, p, section, scale) -> float:
     z_inlet = float(min(v[[i, (i + 1) % len(v)], 1].min() for i in section.edges_tagged("inlet")))
     half = section.port_width_m / 2.0 / scale
     lo, hi = z_inlet + 0.5, -1.0
-    if hi - lo < 0.5:
-        raise FlowError(f"openfoam, section {section.name!r}: the port passage is too short "
-                        "for a developed inlet (needs >= 2 port diameters); use inlet 'plenum'")
     x, z = mesh.cell_centres_2d[:, 0], mesh.cell_centres_2d[:, 1]
     w = mesh.cell_areas_2d * (x if section.kind == "axisymmetric" else 1.0)
     edges = np.linspace(lo, hi, 9)
@@ -508,4 +575,5 @@ def zero_lift_force_area(kind: str, port_diameter_m: float, seat_land_width_m: f
 
 register_backend(BACKEND, solve, sections=("axisymmetric", "planar"), viscous=True,
                  zero_lift_force_area=zero_lift_force_area,
-                 description="steady RANS k-omega SST or laminar, OpenFOAM simpleFoam")
+                 description="steady RANS k-omega SST or laminar, OpenFOAM simpleFoam",
+                 parallel_lifts=True)

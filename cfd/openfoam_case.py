@@ -19,8 +19,9 @@ Boundary conditions:
 
 Inlet turbulence: intensity ``TURBULENT_INTENSITY`` of the patch velocity, mixing length
 ``MIXING_LENGTH`` port diameters (turbulentIntensityKineticEnergyInlet,
-turbulentMixingLengthFrequencyInlet); the same values as initial field and as the entrained
-ambient state at the outlet (based on the reference velocity).
+turbulentMixingLengthFrequencyInlet). Initial field and entrained ambient fluid at the outlet:
+intensity ``AMBIENT_INTENSITY`` of the reference velocity, ``nut / nu =
+AMBIENT_VISCOSITY_RATIO``.
 """
 
 from __future__ import annotations
@@ -36,7 +37,10 @@ from cfd.openfoam_mesh import WALL_TAGS, FoamMesh, foam_header
 P0 = 0.5
 TURBULENT_INTENSITY = 0.05
 MIXING_LENGTH = 0.07  # port diameters
-BETA_STAR = 0.09
+#: initial field and entrained ambient fluid: intensity 1 % of the reference velocity and an
+#: eddy-viscosity ratio nut / nu = 10 (a quiet plenum)
+AMBIENT_INTENSITY = 0.01
+AMBIENT_VISCOSITY_RATIO = 10.0
 
 
 @dataclass(frozen=True)
@@ -51,10 +55,11 @@ class CaseSettings:
     inlet_velocity: np.ndarray | None = None  # (n_inlet_faces,) axial velocity, developed
 
 
-def ambient_turbulence() -> tuple[float, float]:
-    """``(k, omega)`` at intensity ``TURBULENT_INTENSITY`` of velocity 1 and ``MIXING_LENGTH``."""
-    k = 1.5 * TURBULENT_INTENSITY**2
-    omega = np.sqrt(k) / (BETA_STAR**0.25 * MIXING_LENGTH)
+def ambient_turbulence(viscosity: float) -> tuple[float, float]:
+    """``(k, omega)`` of the quiet ambient: ``AMBIENT_INTENSITY`` of velocity 1 and
+    ``nut / nu = AMBIENT_VISCOSITY_RATIO``."""
+    k = 1.5 * AMBIENT_INTENSITY**2
+    omega = k / (AMBIENT_VISCOSITY_RATIO * viscosity)
     return float(k), float(omega)
 
 
@@ -69,7 +74,7 @@ def write_case(case_dir: Path, mesh: FoamMesh, settings: CaseSettings) -> None:
     _write(case_dir / "0" / "p", foam_header("volScalarField", "p", "0")
            + _field("[0 2 -2 0 0 0 0]", "uniform 0", _p_bcs(patches, settings)))
     if rans:
-        k, omega = ambient_turbulence()
+        k, omega = ambient_turbulence(settings.viscosity)
         for name, dims, value, bcs in (
                 ("k", "[0 2 -2 0 0 0 0]", k, _k_bcs(patches, k)),
                 ("omega", "[0 0 -1 0 0 0 0]", omega, _omega_bcs(patches, omega)),
@@ -123,7 +128,7 @@ def _u_bcs(patches, settings):
             elif name == "inlet":
                 bc = "type pressureInletOutletVelocity;\nvalue uniform (0 0 0);"
             else:
-                bc = "type inletOutlet;\ninletValue uniform (0 0 0);\nvalue uniform (0 0 0);"
+                bc = "type pressureInletOutletVelocity;\nvalue uniform (0 0 0);"
         out[name] = bc
     return out
 
@@ -136,7 +141,7 @@ def _p_bcs(patches, settings):
             if name == "inlet" and settings.inlet == "plenum":
                 bc = f"type totalPressure;\np0 uniform {P0!r};\nvalue uniform {P0!r};"
             elif name == "outlet":
-                bc = "type fixedValue;\nvalue uniform 0;"
+                bc = "type totalPressure;\np0 uniform 0;\nvalue uniform 0;"
             else:
                 bc = "type zeroGradient;"
         out[name] = bc
@@ -200,9 +205,11 @@ def stop_now(case_dir: Path) -> None:
 def _control_dict(settings, patches, rans):
     n = int(settings.max_iterations)
     walls = " ".join(p for p in patches if p in WALL_TAGS)
-    fo = ""
+    fo = _integral("inletFlux", "inlet", "sum", "phi")
+    if "reed" in patches:
+        fo += _integral("reedForce", "reed", "areaIntegrate", "p")
     if rans:
-        fo = ("    yPlus\n    {\n        type yPlus;\n"
+        fo += ("    yPlus\n    {\n        type yPlus;\n"
               '        libs ("libfieldFunctionObjects.so");\n'
               "        writeControl writeTime;\n    }\n")
     return (foam_header("dictionary", "controlDict", "system")
@@ -213,6 +220,16 @@ def _control_dict(settings, patches, rans):
             "OptimisationSwitches\n{\n    fileModificationSkew 0;\n"
             "    fileModificationChecking timeStamp;\n}\n"
             f"// walls: {walls}\nfunctions\n{{\n{fo}}}\n")
+
+
+def _integral(name, patch, operation, field_name):
+    """A surfaceFieldValue printed to the log every iteration (the convergence monitor)."""
+    return (f"    {name}\n    {{\n        type surfaceFieldValue;\n"
+            '        libs ("libfieldFunctionObjects.so");\n'
+            "        writeControl timeStep;\n        writeInterval 1;\n        log true;\n"
+            "        writeFields false;\n        regionType patch;\n"
+            f"        name {patch};\n        operation {operation};\n"
+            f"        fields ({field_name});\n    }}\n")
 
 
 def _fv_schemes(rans):

@@ -75,6 +75,7 @@ class Backend:
     viscous: bool = False
     zero_lift_force_area: Callable[[str, float, float], float] = potential_zero_lift_force_area
     description: str = ""
+    parallel_lifts: bool = False  # flow_table solves lifts in worker processes by default
 
 
 BACKENDS: dict[str, Backend] = {}
@@ -84,12 +85,12 @@ def register_backend(name: str, solve: Callable[..., SectionFlow], *,
                      sections: tuple[str, ...] = ("planar", "axisymmetric"),
                      viscous: bool = False,
                      zero_lift_force_area: Callable[[str, float, float], float] | None = None,
-                     description: str = "") -> Backend:
+                     description: str = "", parallel_lifts: bool = False) -> Backend:
     """Register (or replace) a backend under ``name``; returns its record."""
     backend = Backend(name=name, solve=solve, sections=tuple(sections), viscous=viscous,
                       zero_lift_force_area=zero_lift_force_area
                       or potential_zero_lift_force_area,
-                      description=description)
+                      description=description, parallel_lifts=parallel_lifts)
     BACKENDS[name] = backend
     return backend
 
@@ -107,7 +108,7 @@ def get_backend(name: str) -> Backend:
 def _load_builtin() -> None:
     import importlib
 
-    for module in ("cfd.potential", "cfd.navier_stokes"):
+    for module in ("cfd.potential", "cfd.navier_stokes", "cfd.openfoam"):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:  # a backend not built yet

@@ -13,6 +13,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -163,7 +164,7 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
                seat_land_width_m: float, lifts_m=None, section: str = "axisymmetric",
                reynolds_number: float | None = None, stop_lift_m: float | None = None,
                lift_count: int = 10, section_options: dict | None = None,
-               fields_callback=None, **options) -> FlowTable:
+               fields_callback=None, workers: int | None = None, **options) -> FlowTable:
     """Solve the flow section at each lift with ``backend`` and build the 3D table.
 
     Args:
@@ -179,6 +180,9 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
         section_options: extra keywords of :func:`geometry.sections.flow_section`.
         fields_callback: ``f(lift_m, SectionFlow)`` called after each solve (e.g. to write the
             field to disk); the table keeps no fields.
+        workers: worker processes solving lifts in parallel (``concurrent.futures``, one lift
+            per task); default: the number of CPUs for backends registered with
+            ``parallel_lifts`` (``openfoam``), else 1 (in-process). Results do not depend on it.
         **options: passed to the backend solve function.
     """
     record = get_backend(backend)
@@ -201,17 +205,24 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
     section_options = dict(section_options or {})
     d = float(port_diameter_m)
     a_ef, a_fe, info = [0.0], [record.zero_lift_force_area(solved, d, seat_land_width_m)], []
+    sections = []
     for lift in lifts[1:]:
         try:
-            sec = flow_section(solved, lift_m=lift, port_diameter_m=d, reed_width_m=reed_width_m,
-                               seat_land_width_m=seat_land_width_m, **section_options)
+            sections.append(flow_section(solved, lift_m=lift, port_diameter_m=d,
+                                         reed_width_m=reed_width_m,
+                                         seat_land_width_m=seat_land_width_m,
+                                         **section_options))
         except GeometryError as exc:
             raise FlowError(f"flow table, lift {lift:.6g} m: {exc}") from None
-        result = record.solve(sec, **options)
+    for lift, result in zip(lifts[1:], _solve_all(record, sections, options, workers),
+                            strict=True):
         ef, fe = _to_3d(result, solved, d)
         a_ef.append(ef)
         a_fe.append(fe)
         info.append({"lift_m": float(lift), **result.info})
+        note = result.info.get("table_note")
+        if note and note not in notes:
+            notes.append(note)
         if fields_callback is not None:
             fields_callback(float(lift), result)
     return FlowTable(lift_m=lifts, effective_flow_area_m2=a_ef, effective_force_area_m2=a_fe,
@@ -224,6 +235,35 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
                                                  options=options),
                      port_area_m2=port_area_3d(d), port_diameter_m=d, notes=tuple(notes),
                      info=tuple(info))
+
+
+def _solve_all(record, sections, options, workers):
+    """Solve every section, in order; in worker processes when ``workers > 1``."""
+    if workers is None:
+        workers = (os.cpu_count() or 1) if record.parallel_lifts else 1
+    if not (isinstance(workers, int) and workers >= 1):
+        raise FlowError(f"flow table: workers = {workers!r}: expected an integer >= 1")
+    workers = min(workers, len(sections))
+    if workers <= 1:
+        for sec in sections:
+            yield record.solve(sec, **options)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=workers,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(_solve_in_worker, record.name, sec, options) for sec in sections]
+        try:
+            for future in futures:
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def _solve_in_worker(backend: str, section, options: dict) -> SectionFlow:
+    return get_backend(backend).solve(section, **options)
 
 
 def planar_to_3d(per_depth: float, port_diameter_m: float) -> float:

@@ -1,0 +1,155 @@
+"""Backend "openfoam" (cfd.openfoam): OpenFOAM simpleFoam, RANS k-omega SST or laminar.
+
+References
+- Sharp-edged orifice and short tube fed from a plenum: Lichtarowicz, Duggins & Markland,
+  "Discharge coefficients for incompressible non-cavitating flow through long orifices",
+  J. Mech. Eng. Sci. 7 (1965) 210-219: thin plate Cd = 0.61, L/d = 2 Cd = 0.81 at Re >= 2e4
+  (also e.g. Idelchik, Handbook of Hydraulic Resistance, diagrams 4-9 and 4-12).
+- Laminar cross-check: the in-house Taylor-Hood Navier-Stokes backend (cfd.navier_stokes,
+  validated against Poiseuille, Ghia et al. 1982 and lubrication theory in
+  tests/cfd/test_navier_stokes*.py) on the same section at Re 100.
+- Mesh convergence: Richardson extrapolation over three mesh levels of ratio 1.5
+  (Roache, Verification and Validation in Computational Science and Engineering, 1998).
+
+Tests that run OpenFOAM skip without it, and fail when REEDSIM_REQUIRE_OPENFOAM=1 (.ci/run).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cfd.canonical import plenum_orifice
+from cfd.errors import FlowConvergenceError, FlowError
+from geometry.sections import flow_section
+from tests.cfd.openfoam_support import require_openfoam
+
+D, W, S = 6.5e-3, 9e-3, 5e-4  # default suction valve: port, reed width, land
+A_PORT = math.pi * D**2 / 4.0
+
+
+def _reed(lift_over_d, kind="axisymmetric"):
+    return flow_section(kind, lift_m=lift_over_d * D, port_diameter_m=D, reed_width_m=W,
+                        seat_land_width_m=S)
+
+
+# ------------------------------------------------------------------ no OpenFOAM needed
+
+
+def test_missing_openfoam_names_the_install_and_the_alternatives(monkeypatch):
+    import cfd.openfoam as of
+
+    of.find_openfoam.cache_clear()
+    monkeypatch.setattr(of.shutil, "which", lambda name: None)
+    try:
+        with pytest.raises(FlowError) as err:
+            of.solve(_reed(0.1), reynolds_number=100.0, turbulence="laminar")
+    finally:
+        of.find_openfoam.cache_clear()
+    text = str(err.value)
+    assert "apt-get install openfoam" in text
+    assert "'potential'" in text and "'navier_stokes'" in text
+
+
+def test_backend_is_registered():
+    from cfd.registry import get_backend
+
+    backend = get_backend("openfoam")
+    assert backend.viscous and backend.parallel_lifts
+    assert set(backend.sections) == {"planar", "axisymmetric"}
+
+
+@pytest.mark.parametrize(("options", "field"), [
+    ({"turbulence": "kEpsilon"}, "turbulence"),
+    ({"inlet": "nozzle"}, "inlet"),
+    ({"mesh_level": 7}, "mesh_level"),
+    ({"reynolds_number": -5.0}, "reynolds_number"),
+    ({"max_iterations": 0}, "max_iterations"),
+    ({"relaxation": 0.3}, "relaxation"),
+])
+def test_bad_options_name_the_field(options, field):
+    from cfd.openfoam import solve
+
+    opts = {"reynolds_number": 100.0, **options}
+    with pytest.raises(FlowError, match=field):
+        solve(_reed(0.1), **opts)
+
+
+def test_lift_beyond_the_section_design_range_is_refused():
+    from cfd.openfoam import solve
+
+    with pytest.raises(FlowError, match="lift_m"):
+        solve(_reed(1.5), reynolds_number=100.0)
+
+
+def test_negative_plate_thickness_is_refused():
+    with pytest.raises(FlowError, match="plate_thickness_m"):
+        plenum_orifice(port_diameter_m=D, plate_thickness_m=-1e-3)
+
+
+def test_developed_inlet_needs_a_passage():
+    from cfd.openfoam import solve
+
+    short = flow_section("axisymmetric", lift_m=0.1 * D, port_diameter_m=D, reed_width_m=W,
+                         seat_land_width_m=S, passage_length_m=1.2 * D)
+    with pytest.raises(FlowError, match="passage"):
+        solve(short, reynolds_number=100.0, turbulence="laminar", inlet="developed")
+
+
+def test_residual_monitor_needs_steady_integrals():
+    from cfd.openfoam import ResidualMonitor
+
+    log = []
+    for n in range(1, 301):
+        flux = -1.0 - (0.05 if n < 150 else 0.0) * math.sin(n)  # settles at iteration 150
+        log += [f"Time = {n}", "",
+                "smoothSolver:  Solving for Ux, Initial residual = 1e-4, Final residual = 1e-6",
+                "smoothSolver:  Solving for Uy, Initial residual = 0.3, Final residual = 1e-2",
+                "smoothSolver:  Solving for Uz, Initial residual = 1e-4, Final residual = 1e-6",
+                "GAMG:  Solving for p, Initial residual = 1e-6, Final residual = 1e-8",
+                f"    sum(inlet) of phi = {flux!r}", "ExecutionTime = 1 s  ClockTime = 1 s", ""]
+    monitor = ResidualMonitor({"U": 1e-2, "p": 1e-4}, window=100, tolerance=1e-4)
+    monitor.feed("\n".join(log) + "\n")
+    record = monitor.record()
+    # the flux is steady from 150 on: the window of 100 closes at 249 (Uy ignored: no swirl)
+    assert record["converged"] and record["iterations"] == 249
+
+
+# ------------------------------------------------------------------ OpenFOAM runs
+
+
+def test_unconverged_run_raises_naming_the_lift_and_keeps_the_case(tmp_path):
+    require_openfoam()
+    from cfd.openfoam import solve
+
+    sec = _reed(0.1)
+    with pytest.raises(FlowConvergenceError) as err:
+        solve(sec, reynolds_number=100.0, turbulence="laminar", max_iterations=20,
+              work_dir=tmp_path)
+    text = str(err.value)
+    assert f"lift {sec.lift_m:.6g} m" in text
+    case = Path(text.split("case kept in ")[1].split(";")[0])
+    assert (case / "log.simpleFoam").is_file() and case.parent == tmp_path
+    assert "ExecutionTime" in text and "Solving for p" in text  # the log tail is quoted
+
+
+def test_table_in_parallel_matches_a_single_solve_and_keeps_the_record():
+    require_openfoam()
+    from cfd.openfoam import solve
+    from cfd.table import flow_table
+
+    lifts = np.array([0.0, 0.1, 0.2]) * D
+    table = flow_table("openfoam", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                       lifts_m=lifts, section="axisymmetric", reynolds_number=100.0,
+                       turbulence="laminar", inlet="developed", workers=2)
+    single = solve(_reed(0.1), reynolds_number=100.0, turbulence="laminar", inlet="developed")
+    # the same case run twice: deterministic to round-off (the monitor may stop one
+    # iteration apart under different load, which moves results by < 1e-6)
+    assert table.effective_flow_area_m2[1] == pytest.approx(single.effective_flow_area, rel=1e-5)
+    for row in table.info:
+        assert row["iterations"] > 0 and row["residuals"]["p"] < 1e-4
+        assert row["turbulence"] == "laminar" and row["openfoam_version"]
+    assert any("OpenFOAM" in note and "mesh level 1" in note for note in table.notes)

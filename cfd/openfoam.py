@@ -68,6 +68,8 @@ MAX_LIFT_RATIO = 1.0
 RESIDUAL_TARGETS = {"U": 1e-2, "p": 1e-4, "k": 1e-2, "omega": 1e-2}
 STEADY_WINDOW = 200
 STEADY_TOLERANCE = 1e-4
+#: an integral (inlet flux, reed force) this many times its size over the first iterations
+DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 4000
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
@@ -191,8 +193,9 @@ class MeshSizes:
     wall: float = 0.04  # along walls
     jet: float = 0.02  # within jet_radius of the sharp edges (shear layers, vena contracta)
     jet_radius: float = 0.25
-    corner: float = 0.005  # at the sharp edges, within corner_radius
-    corner_radius: float = 0.02
+    corner: float = 0.012  # at the sharp edges (at most 0.4 x the gap size), within 0.3 x
+    # the gap size. Finer corner cells (0.005 within 0.02) were tried: the orifice jet then
+    # oscillates (flux +-3 %) instead of settling.
     gap_cells: float = 8.0  # cells across the reed gap
     gap_max: float = 0.03  # gap cell size cap at large lift
 
@@ -213,8 +216,8 @@ def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone
     zones = [SizeZone(size=m.wall * f, radius=0.0, edges=walls, growth=0.15),
              SizeZone(size=m.jet * f, radius=m.jet_radius, vertices=section.sharp_corners,
                       growth=0.15),
-             SizeZone(size=corner * f, radius=m.corner_radius, vertices=section.sharp_corners,
-                      growth=0.15)]
+             SizeZone(size=corner * f, radius=0.3 * gap, vertices=section.sharp_corners,
+                      growth=0.2)]
     if near:
         zones.append(SizeZone(size=gap * f, radius=1.2 * h, edges=near, growth=0.15))
     return m.background * f, tuple(zones)
@@ -341,6 +344,15 @@ def _run(install: OpenFoamInstall, case: Path, section, settings) -> tuple[Path,
                 if done:
                     monitor.feed(reader.read())
                     break
+                if monitor.diverged:
+                    proc.kill()
+                    proc.wait()
+                    raise FlowConvergenceError(
+                        f"openfoam, lift {section.lift_m:.6g} m ({section.name}, "
+                        f"{section.kind}): simpleFoam diverged at iteration "
+                        f"{monitor.iteration} (an integral grew beyond "
+                        f"{DIVERGENCE_FACTOR:g} x its starting size); case kept in {case}; "
+                        f"last lines of {log.name}:\n{_tail(log)}")
                 time.sleep(0.1)
         finally:
             if proc.poll() is None:
@@ -369,6 +381,7 @@ class ResidualMonitor:
         self.spread: dict = {}
         self.converged_at: int | None = None
         self.stop_requested = False
+        self.diverged = False
 
     def feed(self, text: str) -> bool:
         self.buffer += text
@@ -385,7 +398,12 @@ class ResidualMonitor:
                 continue
             v = _INTEGRAL.match(line)
             if v:
-                self.integrals.setdefault(v.group(1), []).append(float(v.group(2)))
+                values = self.integrals.setdefault(v.group(1), [])
+                values.append(float(v.group(2)))
+                start = max(abs(x) for x in values[:10])
+                if not math.isfinite(values[-1]) or (
+                        start > 0.0 and abs(values[-1]) > DIVERGENCE_FACTOR * start):
+                    self.diverged = True
             elif line.startswith("ExecutionTime"):
                 self._close()
         return self.converged_at is not None

@@ -19,9 +19,8 @@ Boundary conditions:
 
 Inlet turbulence: intensity ``TURBULENT_INTENSITY`` of the patch velocity, mixing length
 ``MIXING_LENGTH`` port diameters (turbulentIntensityKineticEnergyInlet,
-turbulentMixingLengthFrequencyInlet). Initial field and entrained ambient fluid at the outlet:
-intensity ``AMBIENT_INTENSITY`` of the reference velocity, ``nut / nu =
-AMBIENT_VISCOSITY_RATIO``.
+turbulentMixingLengthFrequencyInlet). Initial field and entrained ambient fluid at the outlet: the
+same intensity of the reference velocity and the same mixing length.
 """
 
 from __future__ import annotations
@@ -37,10 +36,16 @@ from cfd.openfoam_mesh import WALL_TAGS, FoamMesh, foam_header
 P0 = 0.5
 TURBULENT_INTENSITY = 0.05
 MIXING_LENGTH = 0.07  # port diameters
-#: initial field and entrained ambient fluid: intensity 1 % of the reference velocity and an
-#: eddy-viscosity ratio nut / nu = 10 (a quiet plenum)
-AMBIENT_INTENSITY = 0.01
-AMBIENT_VISCOSITY_RATIO = 10.0
+#: initial field and entrained ambient fluid of the downstream plenum: intensity
+#: TURBULENT_INTENSITY of the reference velocity, mixing length MIXING_LENGTH (a plenum stirred
+#: by the jet). A quiet ambient (1 %, nut / nu = 10) was tried: the jet then oscillates
+#: (inlet flux swinging by +-3 % without settling, or diverging from the start).
+AMBIENT_INTENSITY = TURBULENT_INTENSITY
+BETA_STAR = 0.09
+
+
+#: SIMPLE variant and under-relaxation (p: None = no field relaxation, as SIMPLEC wants)
+SOLUTION = {"consistent": "yes", "p": None, "U": 0.8, "turbulence": 0.7}
 
 
 @dataclass(frozen=True)
@@ -56,10 +61,11 @@ class CaseSettings:
 
 
 def ambient_turbulence(viscosity: float) -> tuple[float, float]:
-    """``(k, omega)`` of the quiet ambient: ``AMBIENT_INTENSITY`` of velocity 1 and
-    ``nut / nu = AMBIENT_VISCOSITY_RATIO``."""
+    """``(k, omega)`` of the ambient: ``AMBIENT_INTENSITY`` of velocity 1 and mixing length
+    ``MIXING_LENGTH`` (``omega = sqrt(k) / (beta*^(1/4) l)``; ``viscosity`` unused, kept for
+    variants that set a viscosity ratio)."""
     k = 1.5 * AMBIENT_INTENSITY**2
-    omega = k / (AMBIENT_VISCOSITY_RATIO * viscosity)
+    omega = np.sqrt(k) / (BETA_STAR**0.25 * MIXING_LENGTH)
     return float(k), float(omega)
 
 
@@ -249,6 +255,8 @@ def _fv_schemes(rans):
 
 def _fv_solution(settings, rans):
     fields = '"(U|k|omega)"' if rans else "U"
+    r = SOLUTION
+    p_relax = "" if r["p"] is None else f"fields\n    {{\n        p {r['p']!r};\n    }}\n    "
     return (foam_header("dictionary", "fvSolution", "system")
             + "solvers\n{\n"
             "    p\n    {\n        solver GAMG;\n        smoother GaussSeidel;\n"
@@ -256,6 +264,7 @@ def _fv_solution(settings, rans):
             f"    {fields}\n    {{\n        solver smoothSolver;\n"
             "        smoother symGaussSeidel;\n        tolerance 1e-10;\n        relTol 0.1;\n"
             "    }\n}\n"
-            "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n    consistent yes;\n}\n"
-            "relaxationFactors\n{\n    equations\n    {\n        U 0.8;\n"
-            "        \".*\" 0.7;\n    }\n}\n")
+            "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n"
+            f"    consistent {r['consistent']};\n}}\n"
+            f"relaxationFactors\n{{\n    {p_relax}equations\n    {{\n        U {r['U']!r};\n"
+            f"        \".*\" {r['turbulence']!r};\n    }}\n}}\n")

@@ -64,10 +64,12 @@ MAX_LIFT_RATIO = 1.0
 #: checked) AND the inlet flux and the reed pressure force steady: (max - min) / |mean| over
 #: the last STEADY_WINDOW iterations below STEADY_TOLERANCE. The residuals of separated jet
 #: flows in large plenums stall near 1e-3 (quiescent regions) while the integrals are steady to
-#: 1e-5, so the integrals are the real criterion and the ceilings catch divergence.
+#: 1e-5, so the integrals are the real criterion and the ceilings catch divergence; 5e-4 is
+#: well below the 1 % the tables are accurate to (the RANS reed force wanders by ~2e-4 on
+#: the coarse level 0).
 RESIDUAL_TARGETS = {"U": 1e-2, "p": 1e-4, "k": 1e-2, "omega": 1e-2}
 STEADY_WINDOW = 200
-STEADY_TOLERANCE = 1e-4
+STEADY_TOLERANCE = 5e-4
 #: an integral (inlet flux, reed force) this many times its size over the first iterations
 DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 4000
@@ -303,6 +305,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
             "inlet": inlet, "mesh_level": mesh_level, "cells": mesh.n_cells,
             "iterations": record["iterations"], "residuals": record["residuals"],
             "integral_spread": record["integral_spread"],
+            "solver_cpu_time_s": record["solver_cpu_time_s"],
             "residual_targets": settings.residual_targets, "wall_time_s": round(elapsed, 2),
             "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
             "(y+ switching)", **result["info"],
@@ -382,6 +385,7 @@ class ResidualMonitor:
         self.converged_at: int | None = None
         self.stop_requested = False
         self.diverged = False
+        self.cpu_time_s = 0.0
 
     def feed(self, text: str) -> bool:
         self.buffer += text
@@ -405,6 +409,7 @@ class ResidualMonitor:
                         start > 0.0 and abs(values[-1]) > DIVERGENCE_FACTOR * start):
                     self.diverged = True
             elif line.startswith("ExecutionTime"):
+                self.cpu_time_s = float(line.split()[2])
                 self._close()
         return self.converged_at is not None
 
@@ -434,7 +439,8 @@ class ResidualMonitor:
         self._close()
         return {"iterations": self.converged_at if self.converged_at else self.iteration,
                 "residuals": self.last, "converged": self.converged_at is not None,
-                "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()}}
+                "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()},
+                "solver_cpu_time_s": self.cpu_time_s}
 
 
 def _spread(values) -> float:

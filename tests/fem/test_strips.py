@@ -47,12 +47,19 @@ def test_frequency_approaches_beam_limit_at_rate_one(strips):
     mat, models = strips
     lam = np.array([frequency_parameter(m, L, mat)[0] for L, m in models])
     excess = lam / _beam_lambda1(mat.poisson_ratio) - 1
-    # about 3.377 at L/W = 10 (the issue); 0.05 % covers the mesh error (Argyris, 4 elements
-    # across the width; halving the mesh changes lambda_1 by 0.03 %).
-    assert lam[0] == pytest.approx(3.377, rel=5e-4)
     assert np.all(excess > 0) and np.all(np.diff(excess) < 0)
     rate = np.polyfit(np.log(1.0 / RATIOS), np.log(excess), 1)[0]
     assert rate == pytest.approx(1.0, abs=0.1)
+
+
+@pytest.mark.pin
+def test_frequency_at_aspect_ratio_ten_is_the_stored_value(strips):
+    """A pin (the value of an earlier run, not a reference): about 3.377 at L/W = 10; 0.05 %
+    covers the mesh error (Argyris, 4 elements across the width; halving the mesh changes
+    lambda_1 by 0.03 %)."""
+    mat, models = strips
+    L, m = models[0]
+    assert frequency_parameter(m, L, mat)[0] == pytest.approx(3.377, rel=5e-4)
 
 
 def test_static_tip_stiffness_approaches_3EI_over_L3(strips):

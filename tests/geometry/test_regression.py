@@ -1,5 +1,7 @@
 """Regression meshes (tests/data/meshes/<case>/): invariants of the stored file, and of a fresh
-mesh of the same parameters, compared with case.json. Never the file bytes."""
+mesh of the same parameters, compared with case.json. Never the file bytes. Both comparisons
+are regression pins (marked ``pin``): the meshes' physics is tested in test_mesh.py and
+test_shapes.py."""
 
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ def test_every_case_has_readme_and_mesh():
         assert (MESHES / name / "README.md").is_file() and (MESHES / name / "reed.msh").is_file()
 
 
+@pytest.mark.pin
 @pytest.mark.parametrize("name", CASES)
 def test_stored_mesh_matches_its_record(name):
     record = _record(name)
@@ -38,6 +41,7 @@ def test_stored_mesh_matches_its_record(name):
         assert got[key] == pytest.approx(value, rel=1e-12, abs=1e-20), key
 
 
+@pytest.mark.pin
 @pytest.mark.parametrize("name", CASES)
 def test_fresh_mesh_matches_the_reference(name):
     record = _record(name)

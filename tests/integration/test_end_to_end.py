@@ -58,6 +58,7 @@ def test_meshes_on_disk_match_results(cold_run):
         assert all(f"mode_{k + 1}" in modes.point_data for k in range(n_modes))
 
 
+@pytest.mark.pin
 def test_default_case_pins(cold_run):
     pins = expected("coarse_default")
     for route in ("computed", "analytic"):

@@ -37,6 +37,12 @@ def test_step_reed_end_to_end(step_run, cold_run):
     # the discharge valve did not change: its stages came from the cache
     for stage in ("geometry", "mesh", "modes", "flow"):
         assert step_run.stage(stage)["items"]["discharge"] == "hit"
+
+
+@pytest.mark.slow
+@pytest.mark.pin
+def test_step_reed_pins(step_run):
+    res = step_run.results
     pins = json.loads(EXPECTED.read_text())["coarse_step"]
     for route in ("computed", "analytic"):
         for key in ("eer_btu_per_wh", "mass_flow_kg_s"):

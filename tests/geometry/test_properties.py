@@ -10,6 +10,9 @@ from hypothesis import strategies as st
 
 from geometry import GeometryError, Port, mesh_reed, reed_geometry
 
+#: what a GeometryError message starts with (docs/geometry.md: the field or entity first)
+ENTITIES = ("reed ", "port ", "port", "outline", "planform", "ports", "mesh ", "clamp line",
+            "hole ")
 _SETTINGS = settings(max_examples=15, deadline=None, derandomize=True,
                      suppress_health_check=[HealthCheck.too_slow])
 
@@ -57,11 +60,30 @@ def test_every_valid_reed_meshes(params):
 @_SETTINGS
 def test_every_set_meshes_or_raises_geometry_error(shape, length, width, thickness, xc, d,
                                                    neck_w, neck_l):
+    # inputs that are invalid on their own must be refused, and the message must name them
+    bad = set()
+    if shape not in ("rectangle", "tongue", "necked_tongue"):
+        bad.add("shape")
+    if not length > 0:
+        bad.add("free_length_m")
+    if not width > 0:
+        bad.add("width_m")
+    if not thickness > 0:
+        bad.add("thickness_m")
+    if not d > 0:
+        bad.add("diameter_m")
     try:
         g = reed_geometry(shape, free_length_m=length, width_m=width, thickness_m=thickness,
                           port=Port((xc, 0.0), d, 0.0), neck_width_m=neck_w,
                           neck_length_m=neck_l, fillet_radius_m=0.0)
-        mesh_reed(g, element_size_m=max(g.width_m / 6, 1e-4),
-                  refined_size_m=max(g.width_m / 12, 1e-4))
-    except GeometryError:
-        pass
+        m = mesh_reed(g, element_size_m=max(g.width_m / 6, 1e-4),
+                      refined_size_m=max(g.width_m / 12, 1e-4))
+    except GeometryError as exc:
+        text = str(exc)
+        if bad:
+            assert any(name in text for name in bad), (bad, text)
+        else:  # a combination of valid numbers that does not fit: the entity is named
+            assert text.startswith(ENTITIES), text
+        return
+    assert not bad, f"{bad} accepted"
+    assert m.min_angle_deg > 20 and m.triangle_areas_m2.min() > 0

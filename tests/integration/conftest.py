@@ -1,8 +1,8 @@
 """Shared end-to-end runs: the default case at coarse settings, cold, then warm.
 
 Every run goes through the command line in-process (``main(["run", ...])``), with a stage cache
-in a temporary folder (``--cache``), so the runs never read a user's stage cache. The property
-tables of ``rom`` stay in the user's cache (``$REEDSIM_CACHE_DIR``), as in the rom tests.
+in a temporary folder (``--cache``), so the runs never read a user's stage cache; the property
+tables of ``rom`` go to the session's temporary ``$REEDSIM_CACHE_DIR`` (tests/conftest.py).
 """
 
 from __future__ import annotations

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -297,7 +296,9 @@ def test_shipped_design_change_reproduces_the_reference_mechanism(tmp_path, caps
     """Bhakta et al. (2012), Fig. 12: a heavier suction reed and a stiffer discharge reed
     close the suction valve in time (at BDC), ending suction backflow; they report +5.38 %
     mass flow and +1.34 % EER. The check is the mechanism: closing nearer BDC and less
-    backflow than the baseline; the changes are reported (ours differ in size)."""
+    backflow than the baseline, and the gains that follow from it: more mass flow and a
+    better EER. Ours: +5.3 % mass flow (the paper's +5.38 %: a bound of half to twice it,
+    since the compressors differ) and +0.66 % EER (positive; the paper's +1.34 %)."""
     args = ["sweep", "--study", str(STUDY_FILE), "--workers", "1", "--out", str(tmp_path),
             "--no-progress", "--json"]
     assert main(args) == 0
@@ -307,9 +308,12 @@ def test_shipped_design_change_reproduces_the_reference_mechanism(tmp_path, caps
     c0, c1 = mech["close_angle_deg"]
     assert abs(c1 - 180) < abs(c0 - 180)
     rows = {r["design"]: r for r in res["designs"]}
-    modified = rows["heavier_suction_stiffer_discharge"]
-    assert math.isfinite(modified["mass_flow_kg_s_change_percent"])
-    assert math.isfinite(modified["eer_btu_per_wh_change_percent"])
+    modified, base = rows["heavier_suction_stiffer_discharge"], rows["baseline"]
+    for key in ("mass_flow_kg_s", "eer_btu_per_wh"):
+        change = 100 * (modified[key] / base[key] - 1)
+        assert modified[f"{key}_change_percent"] == pytest.approx(change, rel=1e-12)
+    assert 0.5 * 5.38 < modified["mass_flow_kg_s_change_percent"] < 2 * 5.38
+    assert modified["eer_btu_per_wh_change_percent"] > 0
     assert (tmp_path / "lifts.png").stat().st_size > 1000
     assert "data:image/png;base64," in (tmp_path / "designs.html").read_text()
 

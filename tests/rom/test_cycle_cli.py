@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from reedsim.cli import main
 
 KEYS = ["eer_btu_per_wh", "cop", "cooling_capacity_w", "mass_flow_kg_s", "indicated_power_w",
@@ -73,8 +75,6 @@ def test_cycle_cli_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
 def test_identified_structure_reproduces_the_beam_valve(default_case):
     """A valve given by its measured frequency and modal mass (the rig's output) is the same
     valve as the beam model with those values: same cycle."""
-    import pytest
-
     from reedsim import build
     from rom.cycle import simulate
 
@@ -93,10 +93,13 @@ def test_identified_structure_reproduces_the_beam_valve(default_case):
                               "suction_valve.identified_natural_frequency_hz": 300.0})
 
 
-def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys):
+def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys, default_result):
     """`structure = "plate"` and `flow = "potential"` run the FEM and flow stages (cached)
-    and the cycle uses their mode and flow tables (coarse mesh, few lifts: a smoke test of the
-    route, the stages have their own validation)."""
+    and the cycle uses their mode and flow tables (coarse mesh, few lifts). The plate reed is
+    the beam reed to a few per cent (docs/fem.md: k_1 439.7 against 421.0 N/m, 348.7 against
+    342.6 Hz) and the potential table is close to the analytic one, so the cycle is the
+    default (beam, analytic) cycle to within those differences: measured EER -0.15 %, peak
+    suction lift -5 %, same flutter count (4); bounds 1 % and 10 %."""
     from reedsim.case import default_case_text
 
     text = default_case_text().replace(
@@ -109,6 +112,8 @@ def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys):
     args = ["cycle", str(path), "--json", "--no-entitlement", "--cache", str(tmp_path / "c")]
     assert main(args) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["suction"]["flutter_oscillations"] >= 1
-    assert 0 < out["eer_btu_per_wh"] < 10
+    base = default_result
+    assert out["suction"]["flutter_oscillations"] == base.suction.flutter_oscillations
+    assert out["eer_btu_per_wh"] == pytest.approx(base.eer_btu_per_wh, rel=1e-2)
+    assert out["suction"]["peak_lift_m"] == pytest.approx(base.suction.peak_lift_m, rel=0.1)
     assert any((tmp_path / "c").rglob("*.pkl"))      # stages were cached

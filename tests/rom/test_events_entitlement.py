@@ -77,8 +77,20 @@ def test_single_monotone_opening_has_zero_no_flutter_entitlement(default_inputs)
 
 def test_default_suction_reed_flutters_and_entitlement_is_a_gain(default_result):
     """The default case is built like the reference method's baseline: the suction reed
-    flutters, and removing the flutter gains EER (Bhakta et al. 2012, Table 1)."""
+    flutters, and removing the flutter gains EER (Bhakta et al. 2012, Table 1: +0.10 (CFD)
+    to +0.27 (analytical) Btu/(W h) for suction no flutter; ours +0.105). The instantaneous
+    opening lift is never below the no-flutter lift, so it gains more (ours +0.199); both
+    valves. Bounds: the paper's range widened by a factor 2 either way (another compressor);
+    the reported deltas are the differences of the reruns' EER to round-off."""
     assert default_result.suction.flutter_oscillations > 1
+    base = default_result.eer_btu_per_wh
     ent = entitlement(default_result).values
-    assert ent["suction_no_flutter"]["delta_eer_btu_per_wh"] > 0
-    assert ent["suction_instantaneous_opening"]["delta_eer_btu_per_wh"] > 0
+    for valve in ("suction", "discharge"):
+        nf, io = ent[f"{valve}_no_flutter"], ent[f"{valve}_instantaneous_opening"]
+        assert 0 < nf["delta_eer_btu_per_wh"] < io["delta_eer_btu_per_wh"]
+        for v in (nf, io):
+            assert v["delta_eer_btu_per_wh"] == pytest.approx(v["eer_btu_per_wh"] - base,
+                                                              rel=1e-12)
+            assert v["delta_eer_percent"] == pytest.approx(
+                100 * v["delta_eer_btu_per_wh"] / base, rel=1e-12)
+    assert 0.5 * 0.10 < ent["suction_no_flutter"]["delta_eer_btu_per_wh"] < 2 * 0.27

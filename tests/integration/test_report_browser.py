@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import io
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -27,8 +28,19 @@ HEADINGS = ("Summary", "Entitlement", "Reed geometry and mesh", "Modes", "Flow",
 #: 2 meshes, 2 mode sets, Cd/Cf curves, flow sections, p-V, lifts, mass flow
 MIN_FIGURES = 9
 
-pytestmark = pytest.mark.skipif(not Path(CHROMIUM).exists(),
-                                reason="chromium is installed by .ci/run")
+#: CI (.ci/run) installs chromium and sets REEDSIM_REQUIRE_BROWSER=1: there a missing or
+#: broken browser fails these tests instead of skipping them.
+REQUIRED = os.environ.get("REEDSIM_REQUIRE_BROWSER", "") not in ("", "0")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _browser_available():  # session scope: checked before the (session) end-to-end run
+    if Path(CHROMIUM).exists():
+        return
+    if REQUIRED:
+        pytest.fail(f"REEDSIM_REQUIRE_BROWSER is set but there is no chromium at {CHROMIUM} "
+                    "(.ci/run installs it with apt-get)")
+    pytest.skip("chromium is installed by .ci/run (set REEDSIM_REQUIRE_BROWSER=1 to fail)")
 
 
 def _chromium(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:

@@ -269,3 +269,15 @@ def test_nozzle_against_the_isentropic_orifice_formulas():
         assert K.nozzle(area, p0, rho0, p0 - dp, kappa) == pytest.approx(
             area * np.sqrt(2 * rho0 * dp), rel=1e-5)  # next term: (1 + 1/kappa) dp/(4 p0)
         assert K.nozzle(area, p0, rho0, p0 * 1.01, kappa) == 0.0
+
+
+def test_r600a_gas_constant_and_ideal_gas_heat_capacities(default_inputs):
+    """R = R_u / M for isobutane, M = 58.1222 g/mol (NIST Chemistry WebBook), R_u =
+    8.314462618 J/(mol K) (CODATA 2018): 143.05 J/(kg K); tolerance 1e-5 (digits of M).
+    The ideal-gas model keeps Mayer's relation cv = cp - R at the inlet state, exactly."""
+    gas = default_inputs.gas
+    assert gas.gas_constant == pytest.approx(8.314462618 / 0.0581222, rel=1e-5)
+    rating = gas.rating
+    cv = gas.params[8]
+    assert cv == pytest.approx(rating.inlet_cp_j_kg_k - gas.gas_constant, rel=1e-15)
+    assert 1.0 < rating.inlet_cp_j_kg_k / cv < 1.2   # R600a: kappa about 1.1 (docs/rom.md)

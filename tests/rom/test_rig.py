@@ -142,3 +142,16 @@ def test_constant_supply_oscillation_phase_and_volume_limit(suction):
     assert amp[7e-6] > 0.3
     assert amp[7e-6] > amp[2e-6] > amp[0.0]
     assert amp[0.0] < 1e-3
+
+
+def test_rig_gases_are_the_published_constants():
+    """R = R_u / M with R_u = 8.314462618 J/(mol K) (CODATA 2018) and M = 28.9647 g/mol for
+    dry air (ISO 2533 standard atmosphere) and 28.0134 g/mol for N2; kappa = 1.4 for both
+    diatomic gases near room temperature. Tolerance 1e-4 (the tabulated digits)."""
+    from rom.rig import GASES
+
+    r_u = 8.314462618
+    for name, molar_mass in (("air", 0.0289647), ("nitrogen", 0.0280134)):
+        r, kappa = GASES[name]
+        assert r == pytest.approx(r_u / molar_mass, rel=1e-4)
+        assert kappa == pytest.approx(1.4, rel=1e-3)

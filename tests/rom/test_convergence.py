@@ -12,8 +12,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import pytest
-
 from rom.cycle import simulate
 from rom.flow import analytic_flow
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import pytest
+
 from rom.cycle import simulate
 from rom.flow import analytic_flow
 
@@ -68,3 +70,55 @@ def test_eer_against_flow_table_lifts(default_inputs, default_result):
                                                          max_lift_m=v.flow.lift_m[-1], n=n))
         values.append(simulate(replace(default_inputs, **valves)).eer_btu_per_wh)
     _assert_converged(values, default_result.eer_btu_per_wh)
+
+
+# --------------------------------------------------------------------------- plate modes
+
+
+@pytest.fixture(scope="module")
+def plate_suction(default_case):
+    """The default suction reed through the plate FEM (default element and mesh), its valve."""
+    from reedsim import build
+    from reedsim.commands.modal import structural_model_from_valve
+
+    model = structural_model_from_valve(default_case, "suction_valve")
+    case = default_case.replace({"suction_valve.structure": "plate"})
+    return model, build.valve_from_case(case, "suction", structural=model)
+
+
+@pytest.mark.slow
+def test_why_more_modes_change_nothing(plate_suction, default_case):
+    """``modes = 3`` gives the numbers of 1 mode because the 1 % rule of INTERFACES.md ("Mode
+    table") admits only mode 1 of the default reeds: mode 2 is torsion (phi_port = 0 on the
+    symmetry axis) and mode 3, the second bending mode, has its nodal line next to the port
+    centre (0.783 L for a uniform cantilever, Blevins Table 8-1; the port is at 15.5 / 20 mm =
+    0.775 L), so its static port share |phi gamma| / omega^2 is 0.07 % of mode 1's; mode 5
+    (third bending) 0.04 %. Measured with the default Morley mesh."""
+    import numpy as np
+
+    model, _valve = plate_suction
+    share = np.array([abs(m.phi_port * m.gamma_port) / m.frequency_hz**2 for m in model.modes])
+    share /= share.max()
+    types = [m.mode_type for m in model.modes]
+    assert types[:3] == ["bending", "torsion", "bending"]
+    assert share[1] == 0.0 and 0 < share[2] < 1e-2 and 0 < share[4] < 1e-2
+    assert len(model.port_modes(3)) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="with point contact at the port (INTERFACES.md), modes that the 1 % "
+                   "static rule leaves out still change the impacts: forcing the first three "
+                   "bending modes in moves EER by -0.29 % (1 + 2nd bending: -0.024 %)",
+                   strict=True)
+def test_eer_with_three_bending_modes_within_a_tenth_of_a_percent(plate_suction,
+                                                                   default_inputs):
+    from rom.valve import ValveMode
+
+    model, valve = plate_suction
+    inputs = replace(default_inputs, suction=valve)
+    one = simulate(inputs).eer_btu_per_wh
+    z = valve.modes[0].damping_ratio
+    bending = tuple(ValveMode(m.frequency_hz, z, m.phi_port, m.gamma_port, m.mode_type)
+                    for m in model.modes if m.mode_type == "bending")[:3]
+    three = simulate(replace(inputs, suction=replace(valve, modes=bending))).eer_btu_per_wh
+    assert abs(three / one - 1) < 1e-3

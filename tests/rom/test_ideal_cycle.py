@@ -54,9 +54,10 @@ def test_ideal_valves_match_closed_form(default_case, gas_kind, n):
     m_cycle = result.figures["mass_flow_kg_s"] / inputs.speed_hz
     eta_sim = m_cycle / (rho_in * inputs.kinematics.swept_volume_m3)
     w_sim = result.figures["indicated_power_w"] / inputs.speed_hz
-    # 0.1 % is the issue's acceptance; the residual comes from the integrator tolerance
-    assert eta_sim == pytest.approx(eta_v, rel=1e-3)
-    assert w_sim == pytest.approx(work, rel=1e-3)
+    # measured 8.5e-13..1.0e-12 (eta_v) and 1.3e-12..1.6e-12 (work): the integrator at rtol
+    # 1e-8 on a smooth polytropic cycle; bound 1e-11 (the issue's acceptance was 0.1 %)
+    assert eta_sim == pytest.approx(eta_v, rel=1e-11)
+    assert w_sim == pytest.approx(work, rel=1e-11)
 
 
 def test_real_gas_isentropic_compression_reaches_coolprop_enthalpy(default_case):
@@ -72,9 +73,10 @@ def test_real_gas_isentropic_compression_reaches_coolprop_enthalpy(default_case)
     s_in = CP.PropsSI("S", "P", r.suction_pressure_pa, "T", r.inlet_temperature_k, fluid)
     h_ref = CP.PropsSI("H", "P", r.discharge_pressure_pa, "S", s_in, fluid)
     h_in = r.inlet_enthalpy_j_kg
-    assert h_sim == pytest.approx(h_ref, rel=1e-3)
-    # a stricter statement on the enthalpy rise itself (what the work depends on): 0.5 %
-    assert (h_sim - h_in) == pytest.approx(h_ref - h_in, rel=5e-3)
+    # measured 1.8e-6 (enthalpy) and 1.1e-5 (enthalpy rise, what the work depends on): the
+    # bilinear property table; bounds 2e-5 and 1e-4
+    assert h_sim == pytest.approx(h_ref, rel=2e-5)
+    assert (h_sim - h_in) == pytest.approx(h_ref - h_in, rel=1e-4)
 
 
 def test_r600a_saturation_pressures(default_inputs):
@@ -107,12 +109,17 @@ def test_real_gas_table_matches_coolprop(default_inputs):
 
 
 def test_mass_and_energy_balance_of_default_cycle(default_result):
-    """Over the converged cycle: mass in = mass out within 0.1 %, energy balance within 0.5 %."""
+    """Over the converged cycle, from the kernel's own quadratures: mass in = mass out to
+    1.7e-6 (the cylinder mass drifts within the periodic tolerance between revolutions; bound
+    2e-5); energy to 1.3e-14 (bound 1e-13: round-off, as this balance closes by construction
+    of the kernel's equations, so it cannot see a wrong energy term: the independent checks
+    are in test_cycle_physics.py)."""
     f = default_result.figures
-    assert f["mass_balance_error"] < 1e-3
-    assert f["energy_balance_error"] < 5e-3
-    # independent check of the indicated work: trapezoid of the p-V samples (0.25 deg grid)
-    assert f["indicated_work_quadrature_error"] < 1e-3
+    assert f["mass_balance_error"] < 2e-5
+    assert f["energy_balance_error"] < 1e-13
+    # the indicated work against the trapezoid of the p-V samples (0.25 deg grid): measured
+    # 4.1e-6, bound 4e-5
+    assert f["indicated_work_quadrature_error"] < 4e-5
 
 
 def test_eer_converges_with_integrator_tolerance(default_inputs):

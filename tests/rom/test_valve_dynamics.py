@@ -48,14 +48,15 @@ def test_free_vibration_frequency_and_first_impact(default_inputs):
     _y, _f, _s, impacts = _release(inputs, x0)
     seat = impacts[(impacts[:, 1] == 0) & np.isin(impacts[:, 2], (1, 3))]
     t1, v1 = seat[0, 0], seat[0, 3]
-    # quarter period and x0 w, within 0.1 % (issue 2); the integrator is run at rtol 1e-9
-    assert t1 == pytest.approx(np.pi / (2 * w), rel=1e-3)
-    assert v1 == pytest.approx(x0 * w, rel=1e-3)
+    # quarter period and x0 w; the integrator is run at rtol 1e-9, events located to 1e-12 of
+    # the step: measured 2.7e-13 and 3.4e-12, rebounds 2.0e-11, intervals 8.6e-13; bound 2e-10
+    assert t1 == pytest.approx(np.pi / (2 * w), rel=2e-10)
+    assert v1 == pytest.approx(x0 * w, rel=2e-10)
     # rebounds: speed e^k v1, every half period (undamped)
     e = inputs.suction.seat_restitution
     n = min(4, len(seat))
-    assert np.allclose(seat[1:n, 3], v1 * e ** np.arange(1, n), rtol=1e-3)
-    assert np.allclose(np.diff(seat[:n, 0]), np.pi / w, rtol=1e-3)
+    assert np.allclose(seat[1:n, 3], v1 * e ** np.arange(1, n), rtol=2e-10, atol=0)
+    assert np.allclose(np.diff(seat[:n, 0]), np.pi / w, rtol=2e-10, atol=0)
 
 
 @pytest.mark.parametrize("zeta", [0.02, 0.1])
@@ -72,11 +73,12 @@ def test_damped_release_against_closed_form(default_inputs, zeta):
     def v(t):
         return -x0 * w / np.sqrt(1 - zeta**2) * np.exp(-zeta * w * t) * np.sin(wd * t)
 
-    t_ref = brentq(x, 0.1 / w, np.pi / wd)
+    t_ref = brentq(x, 0.1 / w, np.pi / wd, xtol=1e-16, rtol=1e-15)
     _y, _f, _s, impacts = _release(inputs, x0)
     seat = impacts[(impacts[:, 1] == 0) & np.isin(impacts[:, 2], (1, 3))]
-    assert seat[0, 0] == pytest.approx(t_ref, rel=1e-3)
-    assert seat[0, 3] == pytest.approx(abs(v(t_ref)), rel=1e-3)
+    # measured 3.4e-12 (zeta 0.02) and 5.8e-10 (zeta 0.1); bound 5e-9
+    assert seat[0, 0] == pytest.approx(t_ref, rel=5e-9)
+    assert seat[0, 3] == pytest.approx(abs(v(t_ref)), rel=5e-9)
 
 
 def test_preloaded_reed_comes_to_rest_without_chatter(default_inputs):
@@ -115,8 +117,8 @@ def test_stop_impact_and_restitution(default_inputs):
     x_s = 0.5e-3
     t_ref = np.arcsin(x_s * w / v0) / w          # x = (v0/w) sin(w t)
     v_ref = v0 * np.cos(w * t_ref)
-    assert stop[0, 0] == pytest.approx(t_ref, rel=1e-3)
-    assert stop[0, 3] == pytest.approx(v_ref, rel=1e-3)
+    assert stop[0, 0] == pytest.approx(t_ref, rel=1e-11)  # measured 1.3e-12
+    assert stop[0, 3] == pytest.approx(v_ref, rel=1e-11)  # measured 8e-13
 
 
 def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):

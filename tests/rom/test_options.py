@@ -15,13 +15,13 @@ from rom.valve import ValveMode
 def test_large_plenum_with_free_line_reproduces_the_plain_boundary(default_inputs,
                                                                   default_result):
     """A suction plenum 1000 swept volumes large behind a short, loss-free, wide line is the
-    fixed boundary again: EER within 0.5 %; a small plenum behind a narrow line pulsates and
-    costs capacity."""
+    fixed boundary again: EER measured 6.8e-5 off (bound 7e-4), mass balance 1.6e-5 (bound
+    2e-4); a small plenum behind a narrow line pulsates and costs capacity."""
     vs = default_inputs.kinematics.swept_volume_m3
     big = Plenum(1000 * vs, 0.02, 0.01, 0.0)
     r = simulate(replace(default_inputs, suction_plenum=big))
-    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=5e-3)
-    assert r.figures["mass_balance_error"] < 1e-3
+    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=7e-4)
+    assert r.figures["mass_balance_error"] < 2e-4
     small = Plenum(5 * vs, 0.003, 0.05, 2.0)
     r2 = simulate(replace(default_inputs, suction_plenum=small))
     assert r2.figures["mass_flow_kg_s"] < default_result.figures["mass_flow_kg_s"]
@@ -32,10 +32,15 @@ def test_constant_pressure_trace_equals_the_boundary(default_inputs, default_res
     deg = np.linspace(0, 359, 50)
     ps = default_inputs.suction_pressure_pa
     r = simulate(replace(default_inputs, suction_pressure_trace=(deg, np.full(50, ps))))
-    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=1e-4)
-    # a trace 3 % above suction pressure raises the mass flow (supercharging)
+    # measured 3.8e-6 (periodic-state noise); bound 4e-5
+    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=4e-5)
+    # a trace 3 % above suction pressure (supercharging): the inlet density follows
+    # isentropically, +1.03^(1/kappa) - 1 = 2.7 %, and the lower pressure ratio re-expands
+    # less clearance gas (about +0.7 %): measured +3.9 %; bounds 2.7 % to 5 %
     r2 = simulate(replace(default_inputs, suction_pressure_trace=(deg, np.full(50, 1.03 * ps))))
-    assert r2.figures["mass_flow_kg_s"] > default_result.figures["mass_flow_kg_s"]
+    gain = r2.figures["mass_flow_kg_s"] / default_result.figures["mass_flow_kg_s"] - 1
+    kappa = default_inputs.gas.rating.inlet_kappa
+    assert 1.03 ** (1 / kappa) - 1 < gain < 0.05
 
 
 def test_leaking_discharge_valve_loses_mass_flow(default_inputs, default_result):
@@ -63,7 +68,8 @@ def test_second_mode_without_port_coupling_changes_nothing(default_inputs, defau
                    1e-6 * m1.gamma_port)
     two = replace(default_inputs.suction, modes=(m1, m2))
     r = simulate(replace(default_inputs, suction=two))
-    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=1e-3)
+    # measured 1.2e-6 (periodic-state noise); bound 1e-5
+    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=1e-5)
 
 
 def test_two_mode_reed_runs_and_balances(default_inputs):

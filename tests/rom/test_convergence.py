@@ -122,3 +122,47 @@ def test_eer_with_three_bending_modes_within_a_tenth_of_a_percent(plate_suction,
                     for m in model.modes if m.mode_type == "bending")[:3]
     three = simulate(replace(inputs, suction=replace(valve, modes=bending))).eer_btu_per_wh
     assert abs(three / one - 1) < 1e-3
+
+
+# --------------------------------------------------------------------- the computed route
+
+
+def _computed_route_eer(case, *, size=None, lifts=None):
+    """EER of `reedsim run`'s computed route (plate FEM for both reeds, potential flow) with
+    the mesh size (refined size half of it) or the flow-table lift count changed."""
+    from cfd import flow_table
+    from reedsim import build
+    from reedsim.commands.modal import structural_model_from_valve
+
+    changes = {}
+    for v in ("suction", "discharge"):
+        changes[f"{v}_valve.structure"] = "plate"
+        if size is not None:
+            changes[f"{v}_valve.mesh.element_size_m"] = size
+            changes[f"{v}_valve.mesh.refined_size_m"] = size / 2
+        if lifts is not None:
+            changes[f"{v}_valve.flow.lifts"] = lifts
+    case = case.replace(changes)
+    valves = {}
+    for v in ("suction", "discharge"):
+        sec = getattr(case, f"{v}_valve")
+        table = flow_table("potential", port_diameter_m=sec.port.diameter_m,
+                           reed_width_m=sec.reed.width_m,
+                           seat_land_width_m=sec.port.seat_land_width_m, lifts_m=None,
+                           section=sec.flow.section, reynolds_number=sec.flow.reynolds_number,
+                           stop_lift_m=sec.stop_lift_m, lift_count=sec.flow.lifts)
+        model = structural_model_from_valve(case, f"{v}_valve")
+        valves[v] = build.valve_from_case(case, v, structural=model, flow=table)
+    return simulate(build.cycle_inputs(case, **valves)).eer_btu_per_wh
+
+
+@pytest.mark.slow
+def test_computed_route_eer_against_mesh_and_flow_lifts(default_case):
+    """Defaults: Morley, 0.5 / 0.25 mm mesh, 10 lifts. Measured: halving the mesh moves EER
+    by +3.2e-5, doubling the lifts by -1.0e-6 (5 lifts: +1.2e-4). Bound 3e-4 each (the
+    issue's 0.1 % target holds with margin)."""
+    base = _computed_route_eer(default_case)
+    fine_mesh = _computed_route_eer(default_case, size=2.5e-4)
+    more_lifts = _computed_route_eer(default_case, lifts=20)
+    assert abs(fine_mesh / base - 1) < 3e-4
+    assert abs(more_lifts / base - 1) < 3e-4

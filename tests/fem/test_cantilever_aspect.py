@@ -73,7 +73,7 @@ def test_morley_converges_from_below_at_second_order(aspect):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the default plate element, Morley, at about the default reed resolution "
+@pytest.mark.xfail(reason="the default plate element, Morley, at the default reed resolution "
                    "(about 16 elements across) is 2.7 % off on the square plate's mode 6 and "
                    "0.39 % at L/W = 5; Argyris meets 0.5 % with 4 across (issue 12 item 4: "
                    "the lead decides on the default)", strict=True)

@@ -17,7 +17,7 @@ REQUIRED = object()
 VALVES = ("suction_valve", "discharge_valve")
 #: the computed flow backends of cfd.registry (tests/test_architecture.py checks the two agree;
 #: listed here so that loading a case does not import the solvers)
-FLOW_BACKENDS = ("potential", "navier_stokes")
+FLOW_BACKENDS = ("potential", "navier_stokes", "openfoam")
 #: the valve structure kinds of reedsim.pipeline.build.STRUCTURES (checked likewise)
 STRUCTURE_KINDS = ("beam", "plate", "identified")
 
@@ -187,9 +187,10 @@ FEM = [
 FLOW = [
     _s("backend", "effective flow and force areas against lift: 'analytic' (textbook reed "
        "over a port), 'potential' (free-streamline solver), 'navier_stokes' (laminar viscous "
-       "solver). `flow = \"potential\"` in the valve table is shorthand for this key; use the "
-       "shorthand or a `[<valve>.flow]` table, not both (TOML forbids a key and a table of "
-       "the same name)",
+       "solver), 'openfoam' (steady RANS k-omega SST with OpenFOAM's simpleFoam; needs the "
+       "Debian package openfoam). `flow = \"potential\"` in the valve table is shorthand for "
+       "this key; use the shorthand or a `[<valve>.flow]` table, not both (TOML forbids a key "
+       "and a table of the same name)",
        "analytic", ("analytic", *FLOW_BACKENDS)),
     _s("section", "flow section: 'axisymmetric' (disk over a round port) or 'planar'",
        "axisymmetric", ("axisymmetric", "planar")),

@@ -18,7 +18,8 @@ from rom import _kernels as K
 from rom.errors import ConvergenceError, ModelError
 from rom.events import ValveEvents, entitlement_lifts, valve_events
 from rom.kinematics import Kinematics
-from rom.properties import GasModel
+from rom.properties import GasModel, with_inlet_temperature
+from rom.rating import ShellBalance, electrical_power_w, shaft_power_w
 from rom.valve import ValveModel
 
 logger = logging.getLogger(__name__)
@@ -57,6 +58,11 @@ class CycleInputs:
     discharge: ValveModel
     mechanical_efficiency: float = 1.0
     motor_efficiency: float = 1.0
+    friction_torque_n_m: float = 0.0           # rom.rating: constant friction torque
+    viscous_friction_n_m_s: float = 0.0        # friction torque per unit shaft speed
+    motor_constant_loss_w: float = 0.0         # load-independent motor / electronics loss
+    shell_balance: ShellBalance | None = None  # None: the gas model's fixed inlet state
+    rating_convention: str = "custom"          # name of the convention the gas is rated at
     heat_transfer: bool = False
     wall_temperature_k: float = 340.0
     piston_gap_m: float = 0.0
@@ -140,6 +146,13 @@ class CycleResult:
         out["periodic_tolerance"] = self.inputs.solver.periodic_tolerance
         for name in ("suction", "discharge"):
             out[name] = dict(getattr(self, name).__dict__)
+        r = self.inputs.gas.rating
+        out["rating"] = {"convention": self.inputs.rating_convention,
+                         "suction_temperature_k": _suction_temperature(r),
+                         "liquid_temperature_k": r.liquid_temperature_k,
+                         "liquid_saturated": bool(r.liquid_saturated),
+                         "suction_heating": ("shell_balance" if self.inputs.shell_balance
+                                             else "fixed")}
         return out
 
 
@@ -292,8 +305,54 @@ def _initial_state(inp: CycleInputs, arr: _Arrays):
 def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleResult:
     """Integrate revolutions until periodic (INTERFACES.md), then post-process.
 
-    ``start``: a converged result of a similar case to start from (warm start).
+    ``start``: a converged result of a similar case to start from (warm start). With a
+    :class:`rom.rating.ShellBalance`, the cylinder-inlet temperature is iterated until the
+    heat the suction gas takes up balances the losses (rom/rating.py); the result's inputs
+    hold the converged inlet state.
     """
+    if inputs.shell_balance is None:
+        return _simulate_fixed(inputs, start=start)
+    return _simulate_shell_balance(inputs, start=start)
+
+
+def _simulate_shell_balance(inputs: CycleInputs, *, start=None) -> CycleResult:
+    bal = inputs.shell_balance
+    rating = inputs.gas.rating
+    t_suc = _suction_temperature(rating)
+    t_in = rating.inlet_temperature_k
+    result, prev_t = None, None
+    for _ in range(bal.max_iterations):
+        result = _simulate_fixed(inputs, start=start)
+        start = result
+        fig = result.figures
+        heat = bal.heat_w(electrical_power_w=fig["electrical_power_w"],
+                          indicated_power_w=fig["indicated_power_w"],
+                          suction_temperature_k=t_suc)
+        mdot = fig["mass_flow_kg_s"] + fig["piston_leakage_kg_s"]
+        cp = inputs.gas.rating.inlet_cp_j_kg_k
+        target = t_suc + heat / max(mdot * cp, 1e-12)
+        if abs(target - t_in) <= bal.tolerance_k:
+            return result
+        # secant step on g(T) = target(T) - T once two iterates exist (g' is about -1)
+        new = target
+        if prev_t is not None and abs(t_in - prev_t[0]) > 1e-9:
+            slope = ((target - t_in) - prev_t[1]) / (t_in - prev_t[0])
+            if slope < -0.05:
+                new = t_in - (target - t_in) / slope
+        prev_t = (t_in, target - t_in)
+        t_in = float(np.clip(new, t_suc, bal.shell_temperature_k + 200.0))
+        inputs = replace(inputs, gas=with_inlet_temperature(inputs.gas, t_in))
+    raise ConvergenceError(
+        f"shell heat balance: cylinder-inlet temperature not converged to "
+        f"{bal.tolerance_k} K in {bal.max_iterations} cycle solutions (last {t_in:.2f} K)")
+
+
+def _suction_temperature(rating) -> float:
+    """Suction-gas temperature at the compressor inlet (from the rated enthalpy)."""
+    return float(rating.suction_temperature_k)
+
+
+def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleResult:
     _check_inputs(inputs)
     arr = _arrays(inputs)
     y, flags = _initial_state(inputs, arr)
@@ -365,6 +424,9 @@ def _check_inputs(inp: CycleInputs) -> None:
     for name in ("mechanical_efficiency", "motor_efficiency"):
         if not 0 < getattr(inp, name) <= 1:
             raise ModelError(f"{name}: expected a value in (0, 1]")
+    for name in ("friction_torque_n_m", "viscous_friction_n_m_s", "motor_constant_loss_w"):
+        if not getattr(inp, name) >= 0:
+            raise ModelError(f"{name}: expected a value >= 0")
 
 
 # ---------------------------------------------------------------------------------------
@@ -403,8 +465,11 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         m_cycle = q[K.Q_MD_FWD] - q[K.Q_MD_BACK]
     mdot = m_cycle * f
     w_ind = q[K.Q_WORK] * f
-    shaft = w_ind / inp.mechanical_efficiency
-    electric = shaft / inp.motor_efficiency
+    shaft = shaft_power_w(w_ind, f, mechanical_efficiency=inp.mechanical_efficiency,
+                          friction_torque_n_m=inp.friction_torque_n_m,
+                          viscous_friction_n_m_s=inp.viscous_friction_n_m_s)
+    electric = electrical_power_w(shaft, motor_efficiency=inp.motor_efficiency,
+                                  motor_constant_loss_w=inp.motor_constant_loss_w)
     capacity = mdot * (rating.suction_enthalpy_j_kg - rating.liquid_enthalpy_j_kg)
     cop = capacity / electric if electric > 0 else float("nan")
     dh_s = rating.isentropic_discharge_enthalpy_j_kg - rating.suction_enthalpy_j_kg
@@ -434,6 +499,7 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         "discharge_pressure_pa": rating.discharge_pressure_pa,
         "cylinder_inlet_temperature_k": rating.inlet_temperature_k,
         "max_cylinder_temperature_k": float(s[:, 1 + K.A_T].max()),
+        "discharge_temperature_k": _discharge_temperature(inp, q),
         "wall_heat_w": q[K.Q_HEAT] * f,
         "piston_leakage_kg_s": q[K.Q_MLEAK] * f,
         "mass_balance_error": mass_err,
@@ -482,6 +548,19 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         suction=summaries[0], discharge=summaries[1], suction_events=ev_s, discharge_events=ev_d,
         cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
         impacts=impacts, counters=counters_d)
+
+
+def _discharge_temperature(inp: CycleInputs, q) -> float:
+    """Temperature of the mean discharged gas (enthalpy-averaged) at the discharge pressure."""
+    m = q[K.Q_MD_FWD] - q[K.Q_MD_BACK]
+    if m <= 0:
+        return float("nan")
+    pd = inp.gas.rating.discharge_pressure_pa
+    try:
+        rho, u = inp.gas.state_ph(pd, q[K.Q_HD] / m)
+        return float(inp.gas.pressure_temperature(rho, u)[1])
+    except (ValueError, ModelError):
+        return float("nan")
 
 
 def _modal_history(samples, offset, n):

@@ -31,7 +31,10 @@ logger = logging.getLogger(__name__)
 
 GAS_REAL, GAS_IDEAL, GAS_POLYTROPIC = 0, 1, 2
 GAS_KINDS = {"real": GAS_REAL, "ideal": GAS_IDEAL, "polytropic": GAS_POLYTROPIC}
-TABLE_FORMAT = 2
+TABLE_FORMAT = 3
+#: a rating temperature this close to the saturation temperature [K] is evaluated on the
+#: saturation line (CoolProp's (T, p) flash is undefined exactly on it)
+SATURATION_TOLERANCE_K = 1e-3
 N_RHO, N_U = 110, 130
 
 # indices of the float parameter vector shared with the kernel
@@ -46,10 +49,13 @@ class RatingProperties:
 
     suction_pressure_pa: float
     discharge_pressure_pa: float
+    suction_temperature_k: float        # gas at the compressor inlet (rating convention)
     suction_density_kg_m3: float        # at the compressor inlet (rating suction temperature)
     suction_enthalpy_j_kg: float        # at the compressor inlet
     suction_entropy_j_kg_k: float
     liquid_enthalpy_j_kg: float         # liquid at the expansion device
+    liquid_temperature_k: float         # of that liquid (saturated: the bubble temperature)
+    liquid_saturated: float             # 1.0: saturated liquid (no subcooling), else 0.0
     isentropic_discharge_enthalpy_j_kg: float  # h(p_d, s_suction)
     inlet_temperature_k: float          # cylinder inlet (after suction heating)
     inlet_density_kg_m3: float
@@ -140,10 +146,33 @@ def _coolprop_version() -> str:
         return "unknown"
 
 
+def _on_saturation_line(st, CP, pressure_pa, temperature_k, quality, what):
+    """Update ``st`` to ``(p, T)``, or to the saturation line at ``p`` when ``T`` is within
+    :data:`SATURATION_TOLERANCE_K` of the saturation temperature (quality 0: liquid, 1:
+    vapour); a state on the wrong side of the line is a :class:`ModelError`."""
+    st.update(CP.PQ_INPUTS, pressure_pa, quality)
+    t_sat = st.T()
+    if temperature_k is None or abs(temperature_k - t_sat) <= SATURATION_TOLERANCE_K:
+        return True
+    wrong = temperature_k > t_sat if quality == 0.0 else temperature_k < t_sat
+    if wrong:
+        side = "above the bubble" if quality == 0.0 else "below the dew"
+        raise ModelError(f"{what} {temperature_k:.3f} K is {side} temperature "
+                         f"{t_sat:.3f} K at {pressure_pa:.0f} Pa: not a "
+                         f"{'liquid' if quality == 0.0 else 'vapour'}")
+    st.update(CP.PT_INPUTS, pressure_pa, temperature_k)
+    return False
+
+
 def rating_properties(fluid, *, evaporating_temperature_k, condensing_temperature_k,
                       suction_temperature_k, liquid_temperature_k,
                       inlet_temperature_k) -> RatingProperties:
-    """CoolProp values at the rating point (saturation pressures at the dew points)."""
+    """CoolProp values at the rating point (saturation pressures at the dew points).
+
+    ``liquid_temperature_k`` None, or within :data:`SATURATION_TOLERANCE_K` of the bubble
+    temperature at the condensing pressure: saturated liquid, evaluated on the saturation
+    line (quality 0), not by (T, p). A suction gas at its dew temperature likewise.
+    """
     from CoolProp import CoolProp as CP
 
     try:
@@ -152,28 +181,56 @@ def rating_properties(fluid, *, evaporating_temperature_k, condensing_temperatur
         ps = st.p()
         st.update(CP.QT_INPUTS, 1.0, condensing_temperature_k)
         pd = st.p()
-        st.update(CP.PT_INPUTS, ps, suction_temperature_k)
-        rho1, h1, s1 = st.rhomass(), st.hmass(), st.smass()
-        st.update(CP.PT_INPUTS, pd, liquid_temperature_k)
-        h_liq = st.hmass()
+        _on_saturation_line(st, CP, ps, suction_temperature_k, 1.0, "suction gas temperature")
+        rho1, h1, s1, t1 = st.rhomass(), st.hmass(), st.smass(), st.T()
+        saturated = _on_saturation_line(st, CP, pd, liquid_temperature_k, 0.0,
+                                        "liquid temperature")
+        h_liq, t_liq = st.hmass(), st.T()
         st.update(CP.PSmass_INPUTS, pd, s1)
         h2s = st.hmass()
-        st.update(CP.PT_INPUTS, ps, inlet_temperature_k)
-        values = dict(
-            inlet_density_kg_m3=st.rhomass(), inlet_enthalpy_j_kg=st.hmass(),
-            inlet_internal_energy_j_kg=st.umass(), inlet_cv_j_kg_k=st.cvmass(),
-            inlet_kappa=st.cpmass() / st.cvmass(), inlet_viscosity_pa_s=st.viscosity(),
-            inlet_conductivity_w_m_k=st.conductivity(), inlet_cp_j_kg_k=st.cpmass(),
-        )
+        values = _inlet_values(st, CP, ps, inlet_temperature_k)
         r_gas = CP.PropsSI("GAS_CONSTANT", fluid) / CP.PropsSI("MOLARMASS", fluid)
     except ValueError as exc:
         raise ModelError(f"refrigerant {fluid!r}: CoolProp cannot evaluate the rating "
                          f"point ({exc})") from None
     return RatingProperties(
-        suction_pressure_pa=ps, discharge_pressure_pa=pd, suction_density_kg_m3=rho1,
+        suction_pressure_pa=ps, discharge_pressure_pa=pd, suction_temperature_k=t1,
+        suction_density_kg_m3=rho1,
         suction_enthalpy_j_kg=h1, suction_entropy_j_kg_k=s1, liquid_enthalpy_j_kg=h_liq,
+        liquid_temperature_k=t_liq, liquid_saturated=1.0 if saturated else 0.0,
         isentropic_discharge_enthalpy_j_kg=h2s, inlet_temperature_k=inlet_temperature_k,
         gas_constant_j_kg_k=r_gas, **values)
+
+
+def _inlet_values(st, CP, ps, inlet_temperature_k) -> dict:
+    st.update(CP.PT_INPUTS, ps, inlet_temperature_k)
+    return dict(
+        inlet_density_kg_m3=st.rhomass(), inlet_enthalpy_j_kg=st.hmass(),
+        inlet_internal_energy_j_kg=st.umass(), inlet_cv_j_kg_k=st.cvmass(),
+        inlet_kappa=st.cpmass() / st.cvmass(), inlet_viscosity_pa_s=st.viscosity(),
+        inlet_conductivity_w_m_k=st.conductivity(), inlet_cp_j_kg_k=st.cpmass(),
+    )
+
+
+def with_inlet_temperature(gas: GasModel, inlet_temperature_k: float) -> GasModel:
+    """The same gas model (same tables) with another cylinder-inlet temperature: the
+    inlet properties and parameters are re-evaluated, the tables reused (they cover the
+    cycle's states for inlet temperatures near the one they were built for)."""
+    from dataclasses import replace
+
+    from CoolProp import CoolProp as CP
+
+    r = gas.rating
+    try:
+        st = CP.AbstractState("HEOS", gas.fluid)
+        values = _inlet_values(st, CP, r.suction_pressure_pa, inlet_temperature_k)
+    except ValueError as exc:
+        raise ModelError(f"refrigerant {gas.fluid!r}: CoolProp cannot evaluate the "
+                         f"cylinder inlet at {inlet_temperature_k:.2f} K ({exc})") from None
+    rating = replace(r, inlet_temperature_k=float(inlet_temperature_k), **values)
+    params = _params(gas.kind, rating, gas.params[G_LNRHO0:G_NU + 1],
+                     float(gas.params[G_N]))
+    return GasModel(gas.kind, gas.fluid, params, gas.tables, rating)
 
 
 def _table_ranges(rating: RatingProperties, t_max_k: float):
@@ -227,34 +284,7 @@ def _fill_gaps(tab: np.ndarray) -> None:
             row[~ok] = np.interp(idx[~ok], idx[ok], row[ok])
 
 
-def gas_model(kind: str, fluid: str, *, evaporating_temperature_k, condensing_temperature_k,
-              suction_temperature_k, liquid_temperature_k, inlet_temperature_k,
-              polytropic_exponent: float = 1.1, max_temperature_k: float | None = None
-              ) -> GasModel:
-    """Build (or load from the disk cache) the gas model of the cylinder."""
-    if kind not in GAS_KINDS:
-        raise ModelError(f"gas model {kind!r}: expected one of {', '.join(GAS_KINDS)}")
-    t_max = max_temperature_k or condensing_temperature_k + 180.0
-    inputs = dict(fluid=fluid, te=evaporating_temperature_k, tc=condensing_temperature_k,
-                  ts=suction_temperature_k, tl=liquid_temperature_k,
-                  ti=inlet_temperature_k, tmax=t_max)
-    key = _cache.key_of(fmt=TABLE_FORMAT, coolprop=_coolprop_version(), n=(N_RHO, N_U),
-                        **inputs)
-    cached = _cache.load_arrays("gas", key)
-    if cached is not None:
-        rating = RatingProperties(**{k: float(cached[k]) for k in
-                                     RatingProperties.__dataclass_fields__})
-        grid, tab = cached["grid"], cached["tables"]
-    else:
-        logger.info("building %s property tables with CoolProp (cached afterwards)", fluid)
-        rating = rating_properties(fluid, **{k: v for k, v in zip(
-            ("evaporating_temperature_k", "condensing_temperature_k", "suction_temperature_k",
-             "liquid_temperature_k", "inlet_temperature_k"),
-            (inputs["te"], inputs["tc"], inputs["ts"], inputs["tl"], inputs["ti"]), strict=True)})
-        grid, tab = _build_table(fluid, rating, t_max)
-        _cache.save_arrays("gas", key, {"grid": grid, "tables": tab,
-                                        **{k: np.array(getattr(rating, k)) for k in
-                                           RatingProperties.__dataclass_fields__}})
+def _params(kind: str, rating: RatingProperties, grid, polytropic_exponent: float):
     params = np.zeros(N_GAS_PARAMS)
     params[G_KIND] = GAS_KINDS[kind]
     params[G_LNRHO0:G_NU + 1] = grid
@@ -269,7 +299,51 @@ def gas_model(kind: str, fluid: str, *, evaporating_temperature_k, condensing_te
     params[G_CP] = rating.inlet_cp_j_kg_k
     if kind == "polytropic":
         params[G_RHOREF] = rating.suction_pressure_pa / (
-            rating.gas_constant_j_kg_k * inlet_temperature_k)
+            rating.gas_constant_j_kg_k * rating.inlet_temperature_k)
     else:
         params[G_RHOREF] = rating.inlet_density_kg_m3
+    return params
+
+
+def _rating(fluid, te, tc, ts, tl, ti) -> RatingProperties:
+    """Rating properties, from the disk cache or CoolProp (a few ms)."""
+    key = _cache.key_of(fmt=TABLE_FORMAT, coolprop=_coolprop_version(), fluid=fluid, te=te,
+                        tc=tc, ts=ts, tl=tl, ti=ti)
+    cached = _cache.load_arrays("rating", key)
+    names = RatingProperties.__dataclass_fields__
+    if cached is not None and all(k in cached for k in names):
+        return RatingProperties(**{k: float(cached[k]) for k in names})
+    rating = rating_properties(fluid, evaporating_temperature_k=te,
+                               condensing_temperature_k=tc, suction_temperature_k=ts,
+                               liquid_temperature_k=tl, inlet_temperature_k=ti)
+    _cache.save_arrays("rating", key, {k: np.array(getattr(rating, k)) for k in names})
+    return rating
+
+
+def gas_model(kind: str, fluid: str, *, evaporating_temperature_k, condensing_temperature_k,
+              suction_temperature_k, liquid_temperature_k, inlet_temperature_k,
+              polytropic_exponent: float = 1.1, max_temperature_k: float | None = None
+              ) -> GasModel:
+    """Build (or load from the disk cache) the gas model of the cylinder.
+
+    ``liquid_temperature_k`` None: saturated liquid at the condensing temperature. The
+    property table depends only on the pressures, the inlet temperature and the top
+    temperature, so rating conventions (suction gas, liquid) share one table.
+    """
+    if kind not in GAS_KINDS:
+        raise ModelError(f"gas model {kind!r}: expected one of {', '.join(GAS_KINDS)}")
+    t_max = max_temperature_k or condensing_temperature_k + 180.0
+    rating = _rating(fluid, evaporating_temperature_k, condensing_temperature_k,
+                     suction_temperature_k, liquid_temperature_k, inlet_temperature_k)
+    key = _cache.key_of(fmt=TABLE_FORMAT, coolprop=_coolprop_version(), n=(N_RHO, N_U),
+                        fluid=fluid, te=evaporating_temperature_k,
+                        tc=condensing_temperature_k, ti=inlet_temperature_k, tmax=t_max)
+    cached = _cache.load_arrays("gas", key)
+    if cached is not None:
+        grid, tab = cached["grid"], cached["tables"]
+    else:
+        logger.info("building %s property tables with CoolProp (cached afterwards)", fluid)
+        grid, tab = _build_table(fluid, rating, t_max)
+        _cache.save_arrays("gas", key, {"grid": grid, "tables": tab})
+    params = _params(kind, rating, grid, polytropic_exponent)
     return GasModel(kind, fluid, params, np.ascontiguousarray(tab), rating)

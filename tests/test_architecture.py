@@ -37,7 +37,7 @@ def test_import_layers_hold():
 
 #: case sections read as attributes (``case.suction_valve``, ``getattr(case, ...)``)
 _CASE_READ = re.compile(r"\bcase\.(suction_valve|discharge_valve|operating_point|compressor|"
-                        r"cylinder|suction_heating|suction_line|discharge_line|solver|rig)\b"
+                        r"cylinder|suction_heating|suction_line|discharge_line|solver|rig|rating)\b"
                         r"|getattr\(\s*case\s*,")
 
 

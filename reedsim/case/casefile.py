@@ -301,7 +301,8 @@ def _cross_check(data: dict, source: str, base_dir: Path) -> None:
     if op["condensing_temperature_k"] <= op["evaporating_temperature_k"]:
         raise _err(source, "operating_point.condensing_temperature_k",
                    "expected a condensing temperature above the evaporating temperature")
-    if op["suction_temperature_k"] < op["evaporating_temperature_k"]:
+    if (op.get("suction_temperature_k") is not None
+            and op["suction_temperature_k"] < op["evaporating_temperature_k"]):
         raise _err(source, "operating_point.suction_temperature_k",
                    "expected superheated suction gas (not below the evaporating temperature)")
     if comp["connecting_rod_m"] <= comp["stroke_m"] / 2:

@@ -54,8 +54,13 @@ OPERATING_POINT = [
     _s("refrigerant", "CoolProp fluid name, e.g. R600a, R134a, R290"),
     _f("evaporating_temperature_k", "saturated evaporating temperature (dew point)"),
     _f("condensing_temperature_k", "saturated condensing temperature (dew point)"),
-    _f("suction_temperature_k", "gas temperature at the compressor inlet (rating point)"),
-    _f("liquid_temperature_k", "liquid temperature at the expansion device (rating point)"),
+    _f("suction_temperature_k", "gas temperature at the compressor inlet (rating point); "
+       "required with [rating] convention = 'custom', else absent or equal to the "
+       "convention's", optional=True),
+    _f("liquid_temperature_k", "liquid temperature at the expansion device (rating point); "
+       "absent or equal to the condensing temperature: saturated liquid (no subcooling, "
+       "evaluated on the saturation line); with a named [rating] convention absent or "
+       "equal to the convention's", optional=True),
     _f("speed_hz", "shaft speed (revolutions per second)"),
 ]
 
@@ -65,7 +70,24 @@ COMPRESSOR = [
     _f("connecting_rod_m", "connecting rod length, centre to centre"),
     _f("clearance_volume_m3", "cylinder volume at top dead centre (dead volume incl. ports)"),
     _f("mechanical_efficiency", "shaft power = indicated power / this", check="open_fraction"),
-    _f("motor_efficiency", "electrical power = shaft power / this", check="open_fraction"),
+    _f("motor_efficiency", "electrical power = shaft power / this + motor_constant_loss_w "
+       "(the motor's marginal efficiency)", check="open_fraction"),
+    _f("motor_constant_loss_w", "load-independent motor and electronics loss (iron losses, "
+       "inverter standby): the motor efficiency then rises with load", 0.0,
+       check="nonnegative"),
+    _f("friction_torque_n_m", "constant friction torque (shaft power += torque * omega)",
+       0.0, check="nonnegative"),
+    _f("viscous_friction_n_m_s", "viscous friction torque per unit shaft speed (shaft "
+       "power += c omega^2: oil shear in bearings and piston gap)", 0.0,
+       check="nonnegative"),
+]
+
+RATING = [
+    _s("convention", "rating convention of capacity, COP and EER: 'ashrae_lbp' (suction "
+       "gas and liquid 32.2 C), 'cecomaf' (EN 12900 CECOMAF: suction gas 32 C, saturated "
+       "liquid at the condensing temperature) or 'custom' (the operating point's "
+       "suction_temperature_k and liquid_temperature_k)", "custom",
+       ("custom", "ashrae_lbp", "cecomaf")),
 ]
 
 CYLINDER = [
@@ -84,7 +106,16 @@ CYLINDER = [
 SUCTION_HEATING = [
     _f("shell_temperature_k", "gas temperature inside the shell / muffler wall", 350.0),
     _f("effectiveness", "heating effectiveness: T_in = T_suc + eps (T_shell - T_suc); "
-       "0 gives the cylinder the rating suction temperature", 0.5, check="fraction"),
+       "0 gives the cylinder the rating suction temperature (model 'effectiveness'; the "
+       "first guess of 'shell_balance')", 0.5, check="fraction"),
+    _s("model", "'effectiveness' (fixed effectiveness) or 'shell_balance' (the gas takes "
+       "up loss_fraction of the motor and friction losses plus conductance_w_k (T_shell - "
+       "T_suc): mdot cp (T_in - T_suc) = that heat, see docs/calibration.md)",
+       "effectiveness", ("effectiveness", "shell_balance")),
+    _f("loss_fraction", "fraction of motor and friction losses heating the suction gas "
+       "(model 'shell_balance')", 0.3, check="fraction"),
+    _f("conductance_w_k", "shell-to-suction-gas conductance (model 'shell_balance')", 0.0,
+       check="nonnegative"),
 ]
 
 
@@ -241,6 +272,7 @@ RIG = [
 SECTIONS: dict[str, list[Key]] = {
     "operating_point": OPERATING_POINT,
     "compressor": COMPRESSOR,
+    "rating": RATING,
     "cylinder": CYLINDER,
     "suction_heating": SUCTION_HEATING,
     "suction_line": _line("suction"),

@@ -15,6 +15,7 @@ modes (plate FEM)      :class:`ModalSettings`        :func:`modal_settings` (cas
 flow table             :class:`FlowSettings`         :func:`flow_settings` (case, valve, width)
 valve model            :class:`ValveSettings`        :func:`valve_settings` (case, valve)
 cycle                  :class:`CycleSettings`        :func:`cycle_settings` (case)
+rating convention      :class:`RatingSettings`       :func:`rating_settings` (case)
 pressure-pulse rig     :class:`RigSettings`          :func:`rig_settings` (case, overrides)
 =====================  ============================  ===========================================
 
@@ -331,9 +332,10 @@ class GasSettings(_Settings):
     evaporating_temperature_k: float
     condensing_temperature_k: float
     suction_temperature_k: float
-    liquid_temperature_k: float
+    liquid_temperature_k: float | None   # None: saturated liquid at the condensing temperature
     inlet_temperature_k: float
     polytropic_exponent: float
+    convention: str = "custom"
 
 
 @dataclass(frozen=True)
@@ -378,21 +380,88 @@ class CycleSettings(_Settings):
     relative_tolerance: float
     max_step_deg: float
     output_points: int
+    friction_torque_n_m: float = 0.0
+    viscous_friction_n_m_s: float = 0.0
+    motor_constant_loss_w: float = 0.0
+    shell_balance: ShellBalanceSettings | None = None
+
+
+@dataclass(frozen=True)
+class ShellBalanceSettings(_Settings):
+    """``[suction_heating] model = "shell_balance"`` (rom/rating.py)."""
+
+    loss_fraction: float
+    conductance_w_k: float
+    shell_temperature_k: float
+
+
+@dataclass(frozen=True)
+class RatingSettings(_Settings):
+    """The rating convention and the suction-gas and liquid states it fixes."""
+
+    convention: str
+    suction_temperature_k: float
+    liquid_temperature_k: float | None   # None: saturated liquid
+
+
+#: a case temperature this close to a convention's counts as equal [K]
+_SAME_TEMPERATURE_K = 1e-6
+
+
+def rating_settings(case: Case) -> RatingSettings:
+    """``[rating] convention`` with the operating point's suction and liquid temperatures.
+
+    ``custom`` takes both from ``[operating_point]`` (suction required; liquid absent or at
+    the condensing temperature: saturated). A named convention fixes both; the operating
+    point may repeat them but not contradict them (a :class:`CaseError` names the key)."""
+    from rom.rating import CONVENTIONS
+
+    op, name = case.operating_point, case.rating.convention
+    ts, tl = op.suction_temperature_k, op.liquid_temperature_k
+    if tl is not None and abs(tl - op.condensing_temperature_k) <= _SAME_TEMPERATURE_K:
+        tl = None
+    if name == "custom":
+        if ts is None:
+            raise CaseError(f"{case.source}: operating_point.suction_temperature_k: required "
+                            "with [rating] convention = 'custom' (or name a convention: "
+                            "'ashrae_lbp', 'cecomaf')")
+        return RatingSettings(name, ts, tl)
+    cts, ctl = CONVENTIONS[name]
+    for key, given, conv in (("suction_temperature_k", ts, cts),
+                             ("liquid_temperature_k", op.liquid_temperature_k, ctl)):
+        if given is None:
+            continue
+        if conv is None:
+            conv = op.condensing_temperature_k
+        if abs(given - conv) > _SAME_TEMPERATURE_K:
+            raise CaseError(f"{case.source}: operating_point.{key} = {given}: contradicts "
+                            f"[rating] convention = {name!r} ({conv} K); leave it out or "
+                            "use convention = 'custom'")
+    return RatingSettings(name, cts, ctl)
 
 
 def inlet_temperature_k(case: Case) -> float:
-    """Cylinder-inlet gas temperature after suction heating (effectiveness model)."""
-    op, sh = case.operating_point, case.suction_heating
-    return op.suction_temperature_k + sh.effectiveness * (
-        sh.shell_temperature_k - op.suction_temperature_k)
+    """Cylinder-inlet gas temperature after suction heating (effectiveness model; the
+    first guess of the shell heat balance)."""
+    sh = case.suction_heating
+    ts = rating_settings(case).suction_temperature_k
+    return ts + sh.effectiveness * (sh.shell_temperature_k - ts)
 
 
 def gas_settings(case: Case, *, kind: str | None = None) -> GasSettings:
     op, cyl = case.operating_point, case.cylinder
+    rs = rating_settings(case)
     return GasSettings(kind or cyl.gas_model, op.refrigerant, op.evaporating_temperature_k,
-                       op.condensing_temperature_k, op.suction_temperature_k,
-                       op.liquid_temperature_k, inlet_temperature_k(case),
-                       cyl.polytropic_exponent)
+                       op.condensing_temperature_k, rs.suction_temperature_k,
+                       rs.liquid_temperature_k, inlet_temperature_k(case),
+                       cyl.polytropic_exponent, rs.convention)
+
+
+def shell_balance_settings(case: Case) -> ShellBalanceSettings | None:
+    sh = case.suction_heating
+    if sh.model != "shell_balance":
+        return None
+    return ShellBalanceSettings(sh.loss_fraction, sh.conductance_w_k, sh.shell_temperature_k)
 
 
 def _plenum(case: Case, line: str) -> PlenumSettings | None:
@@ -444,7 +513,10 @@ def cycle_settings(case: Case) -> CycleSettings:
         discharge_pressure_trace=read_pressure_trace(case, "discharge_line"),
         periodic_tolerance=sol.periodic_tolerance, max_cycles=sol.max_cycles,
         relative_tolerance=sol.relative_tolerance, max_step_deg=sol.max_step_deg,
-        output_points=sol.output_points)
+        output_points=sol.output_points, friction_torque_n_m=comp.friction_torque_n_m,
+        viscous_friction_n_m_s=comp.viscous_friction_n_m_s,
+        motor_constant_loss_w=comp.motor_constant_loss_w,
+        shell_balance=shell_balance_settings(case))
 
 
 # ---------------------------------------------------------------------------------------

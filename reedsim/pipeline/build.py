@@ -189,7 +189,19 @@ def cycle_inputs_from(cs: CycleSettings, *, suction: ValveModel, discharge: Valv
         suction_pressure_trace=_trace(cs.suction_pressure_trace),
         discharge_pressure_trace=_trace(cs.discharge_pressure_trace),
         solver=SolverOptions(cs.periodic_tolerance, cs.max_cycles, cs.relative_tolerance,
-                             cs.max_step_deg, cs.output_points))
+                             cs.max_step_deg, cs.output_points),
+        friction_torque_n_m=cs.friction_torque_n_m,
+        viscous_friction_n_m_s=cs.viscous_friction_n_m_s,
+        motor_constant_loss_w=cs.motor_constant_loss_w,
+        shell_balance=_shell_balance(cs.shell_balance), rating_convention=cs.gas.convention)
+
+
+def _shell_balance(sb):
+    from rom.rating import ShellBalance
+
+    if sb is None:
+        return None
+    return ShellBalance(sb.loss_fraction, sb.conductance_w_k, sb.shell_temperature_k)
 
 
 def rig_valve(rs: RigSettings, model: ValveModel) -> ValveModel:

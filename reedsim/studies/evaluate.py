@@ -64,7 +64,8 @@ logger = logging.getLogger(__name__)
 CYCLE_QUANTITIES = (
     "eer_btu_per_wh", "cop", "cooling_capacity_w", "mass_flow_kg_s", "indicated_power_w",
     "shaft_power_w", "electrical_power_w", "volumetric_efficiency", "isentropic_efficiency",
-    "suction_valve_loss_w", "discharge_valve_loss_w", "cycles_to_converge")
+    "suction_valve_loss_w", "discharge_valve_loss_w", "cycles_to_converge",
+    "discharge_temperature_k", "cylinder_inlet_temperature_k", "piston_leakage_kg_s")
 #: per-valve figures, as ``<valve>_<name>``
 VALVE_QUANTITIES = (
     "flutter_oscillations", "openings_per_cycle", "open_angle_deg", "close_angle_deg",
@@ -329,7 +330,8 @@ def point_inputs(task: PointTask):
 def row_from_result(result, stages: Stages) -> dict:
     """The table row of a converged cycle."""
     s = result.summary()
-    row = {q: s[q] for q in CYCLE_QUANTITIES}
+    row = {q: s.get(q) for q in CYCLE_QUANTITIES}
+    row["rating_convention"] = s.get("rating", {}).get("convention")
     for v in VALVE_NAMES:
         vs = s[v]
         for q in VALVE_QUANTITIES[:-2]:

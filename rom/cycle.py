@@ -320,6 +320,11 @@ def _simulate_shell_balance(inputs: CycleInputs, *, start=None) -> CycleResult:
     rating = inputs.gas.rating
     t_suc = _suction_temperature(rating)
     t_in = rating.inlet_temperature_k
+    t_warm = None if start is None else start.counters.get("cylinder_inlet_temperature_k")
+    if t_warm is not None and abs(t_warm - t_in) > bal.tolerance_k:
+        # a warm start carries its converged inlet temperature: start the balance there
+        t_in = float(t_warm)
+        inputs = replace(inputs, gas=with_inlet_temperature(inputs.gas, t_in))
     result, prev_t = None, None
     for _ in range(bal.max_iterations):
         result = _simulate_fixed(inputs, start=start)
@@ -536,7 +541,8 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
             peak_bending_stress_pa=peak_stress, fatigue_margin=margin, note=ev.reason))
     counters_d = {"steps": int(counters[0]), "rhs_evaluations": int(counters[1]),
                   "rejected_steps": int(counters[2]), "events": int(counters[3]),
-                  "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD])}
+                  "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD]),
+                  "cylinder_inlet_temperature_k": float(inp.gas.rating.inlet_temperature_k)}
     return CycleResult(
         inputs=inp, theta_deg=theta, volume_m3=volume, pressure_pa=p,
         temperature_k=s[:, 1 + K.A_T], suction_lift_m=xs, discharge_lift_m=xd,

@@ -98,7 +98,7 @@ class ShellBalance:
     loss_fraction: float          # of the motor and friction losses, into the suction gas
     conductance_w_k: float        # shell to suction gas
     shell_temperature_k: float
-    tolerance_k: float = 0.02     # fixed-point tolerance on the cylinder-inlet temperature
+    tolerance_k: float = 0.005    # fixed-point tolerance on the cylinder-inlet temperature
     max_iterations: int = 12
 
     def __post_init__(self):

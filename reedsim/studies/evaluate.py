@@ -119,8 +119,9 @@ class WarmStart:
     @classmethod
     def of(cls, result) -> WarmStart:
         return cls(result.final_state, result.final_flags,
-                   {"discharge_back_enthalpy_j_kg":
-                    result.counters["discharge_back_enthalpy_j_kg"]})
+                   {k: result.counters[k] for k in ("discharge_back_enthalpy_j_kg",
+                                                    "cylinder_inlet_temperature_k")
+                    if k in result.counters})
 
 
 @dataclass(frozen=True)

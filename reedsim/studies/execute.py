@@ -30,8 +30,8 @@ class SerialExecutor:
     in_process = True
 
     def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None):
-        for chain in chains:
-            prev = start
+        for k, chain in enumerate(chains):
+            prev = _chain_start(start, k)
             for task in chain:
                 out = ev.evaluate_task(task, prev)
                 if out.status == "ok":
@@ -46,6 +46,14 @@ class SerialExecutor:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _chain_start(start, k: int):
+    """The warm start of chain ``k``: ``start`` itself, or its ``k``-th entry when it is a
+    list (one warm start per chain, e.g. each point's last result in a calibration)."""
+    if isinstance(start, list):
+        return start[k] if k < len(start) else None
+    return start
 
 
 def _evaluate_chunk(tasks: list[ev.PointTask], prev, start) -> list[ev.Outcome]:
@@ -115,11 +123,12 @@ class DaskExecutor:
         client = self.client
         tasks, futures = {}, []
         k = self.points_per_task
-        for chain in chains:
+        for n, chain in enumerate(chains):
             prev = None
+            first = _chain_start(start, n)
             for i in range(0, len(chain), k):
                 chunk = list(chain[i:i + k])
-                fut = client.submit(_evaluate_chunk, chunk, prev, start, pure=False)
+                fut = client.submit(_evaluate_chunk, chunk, prev, first, pure=False)
                 tasks[fut.key] = chunk
                 futures.append(fut)
                 prev = fut

@@ -189,8 +189,9 @@ def grid(evaporating_c, condensing_c, speed_rpm=None) -> list[MapPoint]:
               for f in speeds for tc in condensing_c for te in evaporating_c]
     for p in points:
         if p.condensing_temperature_k <= p.evaporating_temperature_k:
-            raise StudyError(f"--grid: condensing temperature {p.condensing_temperature_k - C_TO_K:g}"
-                             f" C is not above the evaporating temperature "
+            tc = p.condensing_temperature_k - C_TO_K
+            raise StudyError(f"--grid: condensing temperature {tc:g} C is not above the "
+                             "evaporating temperature "
                              f"{p.evaporating_temperature_k - C_TO_K:g} C")
     if len(points) > MAX_POINTS:
         raise StudyError(f"--grid: {len(points)} points, more than the {MAX_POINTS} allowed")

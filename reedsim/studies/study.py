@@ -67,7 +67,7 @@ class Study:
                  start=None, traces: bool = False) -> list[ev.Outcome]:
         """Outcomes of ``points`` in their order. ``chains``: lists of point indices to run
         in order with warm starts (default: one chain through all points); ``start``: a warm
-        start for the first point of every chain."""
+        start for the first point of every chain, or a list of them (one per chain)."""
         tasks = [self.task(p, i, traces=traces) for i, p in enumerate(points)]
         results: dict[int, ev.Outcome] = {}
         for t in tasks:
@@ -77,6 +77,8 @@ class Study:
         self.cached += len(results)
         chains = [list(range(len(tasks)))] if chains is None else chains
         pending = [[tasks[i] for i in c if i not in results] for c in chains]
+        if isinstance(start, list):  # one warm start per chain: keep them aligned
+            start = [s for s, c in zip(start, pending, strict=True) if c]
         pending = [c for c in pending if c]
         total, count = len(tasks), [len(results)]
         if self.progress:

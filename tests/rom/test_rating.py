@@ -1,0 +1,122 @@
+"""Rating conventions, the electrical-power loss model and the shell heat balance (rom/rating.py).
+
+References: the saturated-liquid enthalpy is checked against CoolProp's high-level
+``PropsSI(T, Q=0)`` call (a different code path from the low-level AbstractState flash the
+model uses); the convention ratio, the power model and the balance are exact identities of
+the model's own equations (docs/calibration.md), so their tolerances are round-off.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from reedsim.case import load
+from reedsim.pipeline import build
+from rom.cycle import simulate
+from rom.errors import ModelError
+from rom.properties import gas_model, rating_properties, with_inlet_temperature
+from rom.rating import rating_convention
+
+TE, TC = 249.85, 327.55   # the default case's ASHRAE LBP point
+
+
+def test_saturated_liquid_is_evaluated_on_the_saturation_line():
+    """CECOMAF: liquid at the condensing temperature (failed before: CoolProp's (T, p) flash
+    is undefined on the saturation line)."""
+    from CoolProp.CoolProp import PropsSI
+
+    for tl in (None, TC):
+        r = rating_properties("R600a", evaporating_temperature_k=TE,
+                              condensing_temperature_k=TC, suction_temperature_k=305.15,
+                              liquid_temperature_k=tl, inlet_temperature_k=320.0)
+        h_ref = PropsSI("H", "T", TC, "Q", 0, "R600a")
+        # same equation of state, different solver path: agree to ~1e-9 relative
+        assert r.liquid_enthalpy_j_kg == pytest.approx(h_ref, rel=1e-8)
+        assert r.liquid_saturated == 1.0
+        assert r.liquid_temperature_k == pytest.approx(TC, abs=1e-6)
+
+
+def test_a_liquid_above_the_condensing_temperature_is_refused():
+    with pytest.raises(ModelError, match="above the bubble temperature"):
+        rating_properties("R600a", evaporating_temperature_k=TE, condensing_temperature_k=TC,
+                          suction_temperature_k=305.15, liquid_temperature_k=TC + 2.0,
+                          inlet_temperature_k=320.0)
+
+
+def test_named_conventions():
+    c = rating_convention("cecomaf")
+    assert (c.suction_temperature_k, c.liquid_saturated) == (305.15, True)
+    a = rating_convention("ashrae_lbp")
+    assert (a.suction_temperature_k, a.liquid_temperature_k) == (305.35, 305.35)
+    with pytest.raises(ModelError, match="expected one of"):
+        rating_convention("iso_917")
+
+
+def test_cecomaf_and_ashrae_differ_by_the_enthalpy_ratio_of_the_liquid_states():
+    """Same compressor state (suction gas 32.2 C, same cylinder inlet): the liquid states
+    change the rated capacity by (h1 - h_sat liquid) / (h1 - h_32.2 C liquid) and nothing
+    else (mass flow and power identical)."""
+    ashrae = load(None)  # convention = "ashrae_lbp"
+    sat = ashrae.replace({"rating.convention": "custom",
+                          "operating_point.liquid_temperature_k": None})
+    ra, rs = (simulate(build.cycle_inputs(c)) for c in (ashrae, sat))
+    assert ra.summary()["rating"]["convention"] == "ashrae_lbp"
+    assert rs.summary()["rating"]["liquid_saturated"] is True
+    ga, gs = ra.inputs.gas.rating, rs.inputs.gas.rating
+    assert gs.suction_enthalpy_j_kg == ga.suction_enthalpy_j_kg
+    ratio = ((gs.suction_enthalpy_j_kg - gs.liquid_enthalpy_j_kg)
+             / (ga.suction_enthalpy_j_kg - ga.liquid_enthalpy_j_kg))
+    assert ratio < 1.0  # a saturated liquid gives less refrigerating effect
+    for q in ("mass_flow_kg_s", "electrical_power_w"):
+        assert rs.figures[q] == pytest.approx(ra.figures[q], rel=1e-12)
+    assert rs.figures["cooling_capacity_w"] / ra.figures["cooling_capacity_w"] == (
+        pytest.approx(ratio, rel=1e-12))
+
+
+def test_a_named_convention_rejects_contradicting_temperatures():
+    from reedsim.case import CaseError
+    from reedsim.case.settings import gas_settings
+
+    case = load(None).replace({"rating.convention": "cecomaf"})
+    with pytest.raises(CaseError, match="operating_point.suction_temperature_k"):
+        gas_settings(case)
+
+
+def test_inlet_temperature_update_matches_a_fresh_gas_model():
+    kw = dict(evaporating_temperature_k=TE, condensing_temperature_k=TC,
+              suction_temperature_k=305.35, liquid_temperature_k=305.35)
+    g = gas_model("real", "R600a", inlet_temperature_k=327.675, **kw)
+    moved = with_inlet_temperature(g, 335.0)
+    ref = rating_properties("R600a", inlet_temperature_k=335.0, **kw)
+    for k in ("inlet_density_kg_m3", "inlet_internal_energy_j_kg", "inlet_cp_j_kg_k"):
+        assert getattr(moved.rating, k) == pytest.approx(getattr(ref, k), rel=1e-12)
+    assert moved.tables is g.tables
+
+
+def test_electrical_power_model():
+    """P_el = (P_ind / eta_mech + (T_c + c_v omega) omega) / eta_motor + P_0, exactly."""
+    case = load(None).replace({"compressor.friction_torque_n_m": 0.03,
+                               "compressor.viscous_friction_n_m_s": 1e-4,
+                               "compressor.motor_constant_loss_w": 5.0})
+    r = simulate(build.cycle_inputs(case))
+    f, omega = r.figures, 2 * math.pi * 50.0
+    shaft = f["indicated_power_w"] / 0.88 + (0.03 + 1e-4 * omega) * omega
+    assert f["shaft_power_w"] == pytest.approx(shaft, rel=1e-12)
+    assert f["electrical_power_w"] == pytest.approx(shaft / 0.82 + 5.0, rel=1e-12)
+
+
+def test_shell_balance_closes():
+    """At the converged inlet temperature, mdot cp (T_in - T_suc) equals the heat taken up
+    (within the balance's tolerance of 0.005 K on T_in)."""
+    case = load(None).replace({"suction_heating.model": "shell_balance",
+                               "suction_heating.loss_fraction": 0.4,
+                               "suction_heating.conductance_w_k": 0.2})
+    r = simulate(build.cycle_inputs(case))
+    f, g = r.figures, r.inputs.gas.rating
+    heat = 0.4 * (f["electrical_power_w"] - f["indicated_power_w"]) + 0.2 * (350.0 - 305.35)
+    mdot = f["mass_flow_kg_s"] + f["piston_leakage_kg_s"]
+    t_in = 305.35 + heat / (mdot * g.inlet_cp_j_kg_k)
+    assert f["cylinder_inlet_temperature_k"] == pytest.approx(t_in, abs=0.01)
+    assert r.summary()["rating"]["suction_heating"] == "shell_balance"

@@ -269,16 +269,19 @@ def calibrate(study, measured: MeasuredMap, params: list[CalibrationParameter], 
 
 
 def _covariance(params, jac_u: np.ndarray, r: np.ndarray):
+    """Covariance in the parameters' units, computed in the well-scaled unit coordinates
+    (physical columns differ by 10 orders: clearance in m3 against losses in W) and then
+    scaled by the ranges."""
     scale = np.array([p.upper - p.lower for p in params])
-    jac = jac_u / scale                      # d r / d value
-    m, n = jac.shape
+    m, n = jac_u.shape
     dof = max(m - n, 1)
     s2 = float(r @ r) / dof
-    cov = s2 * np.linalg.pinv(jac.T @ jac)
+    cov_u = s2 * np.linalg.pinv(jac_u.T @ jac_u)
+    cov = cov_u * np.outer(scale, scale)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
-    return cov, std, np.nan_to_num(corr), jac
+    return cov, std, np.nan_to_num(corr)
 
 
 def _separability(params, jac_u, corr) -> list[str]:
@@ -304,7 +307,7 @@ def _separability(params, jac_u, corr) -> list[str]:
 
 def _report(prob: _Problem, sol, r, rows, jac_u, u0, wall) -> FitReport:
     params = prob.params
-    cov, std, corr, _ = _covariance(params, jac_u, r)
+    cov, std, corr = _covariance(params, jac_u, r)
     warnings = _separability(params, jac_u, corr)
     plist = []
     for k, p in enumerate(params):

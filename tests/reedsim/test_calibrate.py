@@ -96,3 +96,24 @@ def test_calibration_recovers_known_parameters_and_reproduces_its_residuals(tmp_
             # warm (fit) and cold (here) starts converge to the same cycle within the
             # periodic tolerance 2e-5: 0.002 percentage points; 5x margin
             assert 100 * (f[q] - measured) / measured == pytest.approx(pt[res], abs=0.01)
+
+
+def test_uncertainty_is_the_linear_least_squares_covariance_in_physical_units():
+    """cov = s^2 (J^T J)^-1 with J in the parameters' units (Bard, Nonlinear Parameter
+    Estimation, 1974, ch. 7): computed in unit coordinates and rescaled, it must equal the
+    direct formula even when the columns differ by ten orders of magnitude (clearance in
+    m3 beside a loss in W), where an SVD pseudo-inverse of the physical J^T J would cut
+    the small direction."""
+    import numpy as np
+
+    params = [cal.CalibrationParameter("a", "x.a", 0.0, 1.0, ""),
+              cal.CalibrationParameter("b", "x.b", 0.0, 40.0, ""),
+              cal.CalibrationParameter("c", "x.c", 0.0, 4e-7, "")]
+    rng = np.random.default_rng(1)
+    jac_u = rng.normal(size=(16, 3))
+    r = 0.01 * rng.normal(size=16)
+    _cov, std, corr = cal._covariance(params, jac_u, r)
+    jac = jac_u / np.array([1.0, 40.0, 4e-7])
+    ref = (r @ r / 13) * np.linalg.inv(jac.T @ jac)
+    np.testing.assert_allclose(std, np.sqrt(np.diag(ref)), rtol=1e-9)  # round-off only
+    np.testing.assert_allclose(np.diag(corr), 1.0, rtol=1e-12)

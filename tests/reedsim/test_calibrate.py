@@ -38,8 +38,8 @@ def _synthetic_map(tmp_path):
              "cooling_capacity_w,electrical_power_w"]
     for r in table.rows():
         lines.append(f"{r['speed_rpm']},{r['evaporating_temperature_c']},"
-                     f"{r['condensing_temperature_c']},{r['cooling_capacity_w']!r},"
-                     f"{r['electrical_power_w']!r}")
+                     f"{r['condensing_temperature_c']},{float(r['cooling_capacity_w'])!r},"
+                     f"{float(r['electrical_power_w'])!r}")
     path = tmp_path / "synthetic.csv"
     path.write_text("\n".join(lines) + "\n")
     return path

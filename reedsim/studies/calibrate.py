@@ -415,7 +415,7 @@ def calibrated_case_text(case, rep: FitReport, *, measured_source: str) -> str:
     calibrated = case.replace(rep.changes)
     header = [f"reedsim case calibrated by `reedsim calibrate` on {measured_source}",
               f"base case: {case.source}",
-              f"fit: {rep.status}; rms residual {rep.rms_percent:.3f} % over "
+              f"fit: {rep.status.rstrip('.')}; rms residual {rep.rms_percent:.3f} % over "
               f"{len(rep.points)} points", "", "fitted parameters (value +- 1 std, bounds):"]
     for p in rep.parameters:
         header.append(f"  {p['key']} = {p['value']:.6g} +- {p['std']:.2g} "

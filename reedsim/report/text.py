@@ -31,11 +31,22 @@ def _fmt(value, scale=1.0, digits=3, unit=""):
     return f"{value * scale:.{digits}f}{unit}"
 
 
+def _rating_line(s: dict) -> list[str]:
+    r = s.get("rating")
+    if not r:
+        return []
+    liquid = ("saturated liquid" if r["liquid_saturated"]
+              else f"liquid {r['liquid_temperature_k']:.2f} K")
+    return [f"rating: {r['convention']} (suction gas {r['suction_temperature_k']:.2f} K, "
+            f"{liquid}; suction heating {r['suction_heating']})"]
+
+
 def cycle_summary_text(s: dict) -> str:
     lines = [
         f"case: {s.get('case', '?')}",
         f"periodic steady state after {s['cycles_to_converge']} revolutions "
         f"(tolerance {s['periodic_tolerance']:.0e})",
+        *_rating_line(s),
         "",
         f"  EER                   {_fmt(s['eer_btu_per_wh'], digits=3)} Btu/(W h)",
         f"  COP                   {_fmt(s['cop'], digits=3)}",

@@ -64,12 +64,13 @@ MAX_LIFT_RATIO = 1.0
 #: checked) AND the inlet flux and the reed pressure force steady: (max - min) / |mean| over
 #: the last STEADY_WINDOW iterations below STEADY_TOLERANCE. The residuals of separated jet
 #: flows in large plenums stall near 1e-3 (quiescent regions) while the integrals are steady to
-#: 1e-5, so the integrals are the real criterion and the ceilings catch divergence; 5e-4 is
-#: well below the 1 % the tables are accurate to (the RANS reed force wanders by ~2e-4 on
-#: the coarse level 0).
+#: 1e-5, so the integrals are the real criterion and the ceilings catch divergence. 2e-3: the
+#: RANS reed force on reed sections keeps wandering by 1e-4 to 1e-3 of its mean (slow
+#: recirculation in the recess and above the reed), well below the per-cent accuracy of the
+#: tables; the stored value is the last iteration's.
 RESIDUAL_TARGETS = {"U": 1e-2, "p": 1e-4, "k": 1e-2, "omega": 1e-2}
 STEADY_WINDOW = 200
-STEADY_TOLERANCE = 5e-4
+STEADY_TOLERANCE = 2e-3
 #: an integral (inlet flux, reed force) this many times its size over the first iterations
 DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 4000

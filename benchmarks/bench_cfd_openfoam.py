@@ -34,24 +34,31 @@ def _one_lift(lift_over_d=0.1):
     a_port = 3.141592653589793 * D**2 / 4.0
     return {"lift_over_d": lift_over_d, "seconds": dt, "target_s": TARGET_LIFT_S,
             "met": dt <= TARGET_LIFT_S, "cells": res.info["cells"],
+            "solver_cpu_s": res.info["solver_cpu_time_s"],
             "iterations": res.info["iterations"], "cd_port": res.effective_flow_area / a_port,
             "cf": res.effective_force_area / a_port, "y_plus": res.info.get("y_plus")}
 
 
 def _table():
+    from cfd.errors import FlowConvergenceError
     from cfd.table import flow_table
 
     t0 = time.perf_counter()
-    table = flow_table("openfoam", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
-                       section="axisymmetric", reynolds_number=RE, inlet="developed",
-                       workers=os.cpu_count() or 1)
+    try:
+        table = flow_table("openfoam", port_diameter_m=D, reed_width_m=W, seat_land_width_m=S,
+                           section="axisymmetric", reynolds_number=RE, inlet="developed",
+                           workers=os.cpu_count() or 1)
+    except FlowConvergenceError as exc:
+        return {"converged": False, "seconds": time.perf_counter() - t0,
+                "error": str(exc).split("; case kept")[0]}
     dt = time.perf_counter() - t0
     return {"lifts": len(table.lift_m), "seconds": dt, "target_s": TARGET_TABLE_S,
             "met": dt <= TARGET_TABLE_S, "workers": os.cpu_count(),
             "cd": [round(float(x), 4) for x in table.cd],
             "cf": [round(float(x), 4) for x in table.cf],
             "iterations": [row["iterations"] for row in table.info],
-            "seconds_per_lift": [row["wall_time_s"] for row in table.info]}
+            "seconds_per_lift": [row["wall_time_s"] for row in table.info],
+            "solver_cpu_s_per_lift": [row["solver_cpu_time_s"] for row in table.info]}
 
 
 def main(argv):

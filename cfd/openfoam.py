@@ -73,7 +73,7 @@ STEADY_WINDOW = 200
 STEADY_TOLERANCE = 2e-3
 #: an integral (inlet flux, reed force) this many times its size over the first iterations
 DIVERGENCE_FACTOR = 1e3
-DEFAULT_MAX_ITERATIONS = 4000
+DEFAULT_MAX_ITERATIONS = 2000
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
 _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912",

@@ -1,13 +1,18 @@
-"""Compiled (numba) kernels of the cycle: right-hand side, events, Dormand-Prince integrator.
+"""Compiled (numba) kernel of the cycle: cylinder right-hand side, events, one revolution.
 
 Everything here works on plain arrays laid out by :mod:`rom.cycle`; nothing here is public.
+The valves (modal dynamics, contact, orifice flow) are :mod:`rom._dynamics`, shared with the
+rig; the gas is :mod:`rom._gas`; the Dormand-Prince step is :mod:`rom._dopri`.
+
 State vector ``y`` (see ``layout``): cylinder mass and internal energy, modal coordinates
 and velocities of the suction and the discharge valve, suction and discharge plenum
 (mass, internal energy, line mass flow), and quadratures (work, heat, masses, enthalpies).
+The kernel's arrays travel as one tuple ``P`` (``rom.cycle._Arrays.kernel``):
+``(geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace)``.
 
-Valve states (``flags``): FREE, SEAT (held on the seat), STOP (held on the stop),
-PRESCRIBED (lift given as a function of crank angle), IDEAL_OPEN / IDEAL_CLOSED (a lossless
-valve that holds the cylinder at the boundary pressure while open).
+Valve states (``flags``, :class:`rom._dynamics.ValveState`): FREE, SEAT (held on the seat),
+STOP (held on the stop), PRESCRIBED (lift given as a function of crank angle), IDEAL_OPEN /
+IDEAL_CLOSED (a lossless valve that holds the cylinder at the boundary pressure while open).
 """
 
 from __future__ import annotations
@@ -17,47 +22,29 @@ import math
 import numpy as np
 from numba import njit
 
-from rom._dopri import (  # noqa: F401 - the tableau is used inside the kernels
-    A21,
-    A31,
-    A32,
-    A41,
-    A42,
-    A43,
-    A51,
-    A52,
-    A53,
-    A54,
-    A61,
-    A62,
-    A63,
-    A64,
-    A65,
-    B1,
-    B3,
-    B4,
-    B5,
-    B6,
-    C2,
-    C3,
-    C4,
-    C5,
-    D1,
-    D3,
-    D4,
-    D5,
-    D6,
-    D7,
-    E1,
-    E3,
-    E4,
-    E5,
-    E6,
-    E7,
-    dense,
+from rom import _dopri as D
+from rom._dynamics import (
+    AT_SEAT,
+    FREE,
+    IDEAL_CLOSED,
+    IDEAL_OPEN,
+    N_VP,
+    PRESCRIBED,
+    SEAT,
+    STOP,
+    VP_N,
+    contact_event,
+    contact_event_values,
+    film_force,
+    flow_areas,
+    modal_lift,
+    modal_rhs,
+    orifice_flux,
 )
+from rom._gas import gas_eval
+from rom.properties import G_KAPPA
 
-FREE, SEAT, STOP, PRESCRIBED, IDEAL_OPEN, IDEAL_CLOSED = 0, 1, 2, 3, 4, 5
+__all__ = ["FREE", "SEAT", "STOP", "PRESCRIBED", "IDEAL_OPEN", "IDEAL_CLOSED"]
 
 # geo vector
 GEO_AP, GEO_R, GEO_L, GEO_VC, GEO_OMEGA, GEO_BORE = range(6)
@@ -67,10 +54,10 @@ CYL_HEAT, CYL_TWALL, CYL_GAP, CYL_PLEN = range(4)
 B_PS, B_RHOS, B_HS, B_PD, B_RHOD, B_HD = range(6)
 # plenum rows (2 x 5): has, volume, line area, line length, loss coefficient
 PL_HAS, PL_V, PL_A, PL_LEN, PL_K = range(5)
-# valve rows (2 x N_VP)
-(VP_N, VP_HASSTOP, VP_STOP, VP_ESEAT, VP_ESTOP, VP_PRELOAD, VP_APORT, VP_ALEAK, VP_VREST,
- VP_NK, VP_STICTION, VP_KSQ, VP_H0, VP_FCAP, VP_NPRES, VP_HASTRACE, VP_NTRACE) = range(17)
-N_VP = 17
+# valve rows (2 x N_VP_CYCLE): the shared valve vector, then the cycle's prescribed-lift
+# table length and the boundary-pressure trace (flag, length)
+VP_NPRES, VP_HASTRACE, VP_NTRACE = range(N_VP, N_VP + 3)
+N_VP_CYCLE = N_VP + 3
 # quadratures
 (Q_WORK, Q_HEAT, Q_MS_FWD, Q_MS_BACK, Q_MD_FWD, Q_MD_BACK, Q_HS, Q_HD, Q_MLEAK, Q_HLEAK,
  Q_MLINE_S, Q_MLINE_D, Q_HLINE_S, Q_HLINE_D) = range(14)
@@ -80,7 +67,12 @@ NQ = 14
  A_PDN, A_F_S, A_F_D, A_V, A_QDOT) = range(17)
 N_AUX = 17
 # samples: column 0 time, 1..N_AUX the aux vector, then the valve states, then y
+S_STATES = N_AUX + 1
 N_SAMPLE = N_AUX + 2
+STATE_CODE = 10          # sample column S_STATES holds suction state * 10 + discharge state
+N_EVENTS = 4             # event functions: per valve, seat (or release, or switch) and stop
+EVENT_LOG_ROWS = 4096
+MAX_STEPS = 2000000
 
 
 @njit(cache=True)
@@ -103,109 +95,6 @@ def volume(theta, geo):
 
 
 @njit(cache=True)
-def gas_eval(rho, u, gp, tab):
-    """(p, T, mu, k, cp, dp/drho|u, dp/du|rho) of the cylinder gas."""
-    kind = int(gp[0])
-    if kind == 1:  # ideal
-        r, cv = gp[7], gp[8]
-        t = u / cv
-        p = rho * r * t
-        return p, t, gp[13], gp[14], gp[15], r * t, rho * r / cv
-    if kind == 2:  # polytropic through the inlet state
-        n = gp[9]
-        p = gp[10] * (rho / gp[11]) ** n
-        return p, p / (rho * gp[7]), gp[13], gp[14], gp[15], n * p / rho, 0.0
-    lnr = math.log(rho)
-    fi = (lnr - gp[1]) / gp[2]
-    fj = (u - gp[4]) / gp[5]
-    ni, nj = int(gp[3]), int(gp[6])
-    i = min(max(int(math.floor(fi)), 0), ni - 2)
-    j = min(max(int(math.floor(fj)), 0), nj - 2)
-    a = fi - i
-    b = fj - j
-    out = np.empty(5)
-    dpa = 0.0
-    dpb = 0.0
-    for k in range(5):
-        f00, f10 = tab[k, i, j], tab[k, i + 1, j]
-        f01, f11 = tab[k, i, j + 1], tab[k, i + 1, j + 1]
-        out[k] = (1 - a) * (1 - b) * f00 + a * (1 - b) * f10 + (1 - a) * b * f01 + a * b * f11
-        if k == 0:
-            dpa = (1 - b) * (f10 - f00) + b * (f11 - f01)
-            dpb = (1 - a) * (f01 - f00) + a * (f11 - f10)
-    pv = out[0]
-    dpv_dlnr = dpa / gp[2]
-    dpv_du = dpb / gp[5]
-    return rho * pv, out[1], out[2], out[3], out[4], pv + dpv_dlnr, rho * dpv_du
-
-
-@njit(cache=True)
-def state_ph(p, h, rho, u, gp, tab):
-    """(rho, u) with pressure p and enthalpy h, by Newton from the guess (rho, u)."""
-    for _it in range(50):
-        pp, _t, _a, _b, _c, p_r, p_u = gas_eval(rho, u, gp, tab)
-        hh = u + pp / rho
-        f1 = pp - p
-        f2 = hh - h
-        if abs(f1) < 1e-10 * p and abs(f2) < 1e-10 * abs(h) + 1e-6:
-            break
-        h_r = p_r / rho - pp / rho**2
-        h_u = 1.0 + p_u / rho
-        det = p_r * h_u - p_u * h_r
-        if det == 0.0:
-            break
-        drho = (f1 * h_u - p_u * f2) / det
-        du = (p_r * f2 - h_r * f1) / det
-        rho_new = rho - drho
-        if rho_new <= 0.1 * rho:
-            rho_new = 0.1 * rho
-        rho = rho_new
-        u = u - du
-    return rho, u
-
-
-@njit(cache=True)
-def nozzle(area, p0, rho0, p1, kappa):
-    """Isentropic compressible orifice mass flow from stagnation (p0, rho0) to p1 (>= 0)."""
-    if area <= 0.0 or p0 <= p1:
-        return 0.0
-    pr = p1 / p0
-    prc = (2.0 / (kappa + 1.0)) ** (kappa / (kappa - 1.0))
-    if pr < prc:
-        pr = prc
-    one = 1.0 - pr
-    if one < 1e-7:
-        psi2 = 2.0 * one * (1.0 - 0.5 * one / kappa)
-    else:
-        psi2 = 2.0 * kappa / (kappa - 1.0) * (pr ** (2.0 / kappa) - pr ** ((kappa + 1.0) / kappa))
-    return area * math.sqrt(p0 * rho0 * psi2)
-
-
-@njit(cache=True)
-def hermite(x, ft, nk, col):
-    """Monotone cubic (PCHIP) table value at x; clamped to the table range."""
-    if x <= ft[0, 0]:
-        return ft[0, col]
-    if x >= ft[nk - 1, 0]:
-        return ft[nk - 1, col]
-    lo, hi = 0, nk - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ft[mid, 0] <= x:
-            lo = mid
-        else:
-            hi = mid
-    h = ft[hi, 0] - ft[lo, 0]
-    s = (x - ft[lo, 0]) / h
-    h00 = (1 + 2 * s) * (1 - s) ** 2
-    h10 = s * (1 - s) ** 2
-    h01 = s * s * (3 - 2 * s)
-    h11 = s * s * (s - 1)
-    return (h00 * ft[lo, col] + h10 * h * ft[lo, col + 1] + h01 * ft[hi, col]
-            + h11 * h * ft[hi, col + 1])
-
-
-@njit(cache=True)
 def periodic_table(theta, tbl, n):
     """Linear interpolation of a table uniform in crank angle over [0, 2 pi)."""
     tw = theta % (2.0 * math.pi)
@@ -215,165 +104,135 @@ def periodic_table(theta, tbl, n):
     return (1 - a) * tbl[i] + a * tbl[(i + 1) % n]
 
 
+# ---------------------------------------------------------------------------------------
+# right-hand side, part by part
+
+
 @njit(cache=True)
-def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, dy, aux):
-    """Right-hand side dy/dt and auxiliary values at (t, y)."""
-    ns, nd = int(vp[0, VP_N]), int(vp[1, VP_N])
-    os_, od, op, oq, ny = layout(ns, nd)
-    omega = geo[GEO_OMEGA]
-    theta = omega * t
-    v, dvdth = volume(theta, geo)
-    vdot = dvdth * omega
-    m, uu = y[0], y[1]
-    rho = m / v
-    u = uu / m
-    p, temp, mu, kc, cp, dp_drho, dp_du = gas_eval(rho, u, gp, tab)
-    h = u + p / rho
-    kappa = gp[12]
-    for i in range(ny):
-        dy[i] = 0.0
+def _traced(theta, p, rho, h, vrow, tbl, kappa):
+    """A boundary state (p, rho, h) moved isentropically to a measured pressure trace."""
+    if vrow[VP_HASTRACE] <= 0:
+        return p, rho, h
+    p_tr = periodic_table(theta, tbl, int(vrow[VP_NTRACE]))
+    rho = rho * (p_tr / p) ** (1.0 / kappa)
+    h = h + (p_tr - p) / rho  # isentropic: dh = dp / rho
+    return p_tr, rho, h
 
-    # boundary or plenum states beyond each valve
-    ps_src, rhos_src, hs_src = bnd[B_PS], bnd[B_RHOS], bnd[B_HS]
-    if vp[0, VP_HASTRACE] > 0:
-        ps_tr = periodic_table(theta, trace[0], int(vp[0, VP_NTRACE]))
-        rhos_src = rhos_src * (ps_tr / ps_src) ** (1.0 / kappa)
-        hs_src = hs_src + (ps_tr - ps_src) / rhos_src  # isentropic: dh = dp / rho
-        ps_src = ps_tr
-    pd_bnd, rhod_back, hd_back = bnd[B_PD], bnd[B_RHOD], bnd[B_HD]
-    if vp[1, VP_HASTRACE] > 0:
-        pd_tr = periodic_table(theta, trace[1], int(vp[1, VP_NTRACE]))
-        rhod_back = rhod_back * (pd_tr / pd_bnd) ** (1.0 / kappa)
-        hd_back = hd_back + (pd_tr - pd_bnd) / rhod_back
-        pd_bnd = pd_tr
-    p_up, rho_up, h_up = ps_src, rhos_src, hs_src
-    p_dn, rho_dn, h_dn = pd_bnd, rhod_back, hd_back
+
+@njit(cache=True)
+def _plenum_gas(y, b, plrow, gp, tab):
+    """(p, rho, h) of a plenum's gas from its mass and internal energy at y[b], y[b + 1]."""
+    rho = y[b] / plrow[PL_V]
+    p = gas_eval(rho, y[b + 1] / y[b], gp, tab)[0]
+    return p, rho, y[b + 1] / y[b] + p / rho
+
+
+@njit(cache=True)
+def _side_states(theta, y, op, P, kappa):
+    """Gas states beyond each valve: the boundary (or its trace), or the plenum."""
+    _geo, gp, tab, _cyl, bnd, pl, vp, _modes, _ft, _pres, trace = P
+    up = _traced(theta, bnd[B_PS], bnd[B_RHOS], bnd[B_HS], vp[0], trace[0], kappa)
+    dn = _traced(theta, bnd[B_PD], bnd[B_RHOD], bnd[B_HD], vp[1], trace[1], kappa)
     if pl[0, PL_HAS] > 0:
-        rho_up = y[op] / pl[0, PL_V]
-        p_up, _t, _a, _b, _c, _d, _e = gas_eval(rho_up, y[op + 1] / y[op], gp, tab)
-        h_up = y[op + 1] / y[op] + p_up / rho_up
+        up = _plenum_gas(y, op, pl[0], gp, tab)
     if pl[1, PL_HAS] > 0:
-        rho_dn = y[op + 3] / pl[1, PL_V]
-        p_dn, _t, _a, _b, _c, _d, _e = gas_eval(rho_dn, y[op + 4] / y[op + 3], gp, tab)
-        h_dn = y[op + 4] / y[op + 3] + p_dn / rho_dn
+        dn = _plenum_gas(y, op + 3, pl[1], gp, tab)
+    return up, dn
 
-    # wall heat transfer (Adair, Qvale and Pearson 1972) and piston leakage
-    qdot = 0.0
-    if cyl[CYL_HEAT] > 0:
-        bore = geo[GEO_BORE]
-        area = 2.0 * geo[GEO_AP] + math.pi * bore * (v / geo[GEO_AP])
-        dh = 6.0 * v / area
-        tw = theta % (2.0 * math.pi)
-        wg = 2.0 * omega if tw < math.pi else omega
-        re = rho * wg * dh * dh / mu
-        pr_num = cp * mu / kc
-        hcoef = 0.053 * kc / dh * re**0.8 * pr_num**0.6
-        qdot = hcoef * area * (cyl[CYL_TWALL] - temp)
-    mleak = 0.0  # out of the cylinder, to the shell at suction pressure
-    hleak = 0.0
-    if cyl[CYL_GAP] > 0:
-        gap = cyl[CYL_GAP]
-        cond = math.pi * geo[GEO_BORE] * gap**3 / (12.0 * mu * cyl[CYL_PLEN])
-        dpl = p - bnd[B_PS]
-        if dpl > 0:
-            mleak = rho * cond * dpl
-            hleak = mleak * h
-        else:
-            mleak = bnd[B_RHOS] * cond * dpl
-            hleak = mleak * bnd[B_HS]
 
-    # valves: lift, flows, forces
-    mflow = np.zeros(2)   # into the cylinder (suction) / out of it (discharge), signed
-    hflow = np.zeros(2)   # enthalpy flux with the same sign convention
-    force = np.zeros(2)
-    xs = np.zeros(2)
-    vs = np.zeros(2)
+@njit(cache=True)
+def _wall_heat(theta, v, rho, temp, mu, kc, cp, geo, cyl):
+    """Wall heat flow into the gas (Adair, Qvale and Pearson 1972)."""
+    if cyl[CYL_HEAT] <= 0:
+        return 0.0
+    omega = geo[GEO_OMEGA]
+    area = 2.0 * geo[GEO_AP] + math.pi * geo[GEO_BORE] * (v / geo[GEO_AP])
+    dh = 6.0 * v / area
+    tw = theta % (2.0 * math.pi)
+    wg = 2.0 * omega if tw < math.pi else omega
+    re = rho * wg * dh * dh / mu
+    pr_num = cp * mu / kc
+    hcoef = 0.053 * kc / dh * re**0.8 * pr_num**0.6
+    return hcoef * area * (cyl[CYL_TWALL] - temp)
+
+
+@njit(cache=True)
+def _piston_leak(p, rho, h, mu, geo, cyl, bnd):
+    """Laminar leak past the piston to the shell at suction pressure: (mass, enthalpy) out."""
+    if cyl[CYL_GAP] <= 0:
+        return 0.0, 0.0
+    gap = cyl[CYL_GAP]
+    cond = math.pi * geo[GEO_BORE] * gap**3 / (12.0 * mu * cyl[CYL_PLEN])
+    dpl = p - bnd[B_PS]
+    if dpl > 0:
+        mleak = rho * cond * dpl
+        return mleak, mleak * h
+    mleak = bnd[B_RHOS] * cond * dpl
+    return mleak, mleak * bnd[B_HS]
+
+
+@njit(cache=True)
+def _valve_flows(theta, y, flags, P, cyl_state, up, dn, kappa, xs, vs, mflow, hflow, force):
+    """Lift, signed mass and enthalpy flow (into the cylinder through the suction valve, out
+    of it through the discharge valve) and pressure force of both valves."""
+    _geo, _gp, _tab, _cyl, _bnd, _pl, vp, modes, ft, pres, _trace = P
+    ns = int(vp[0, VP_N])
+    os_, od, _op, _oq, _ny = layout(ns, int(vp[1, VP_N]))
     for k in range(2):
-        n = int(vp[k, VP_N])
+        st = int(flags[k])
         o = os_ if k == 0 else od
-        x = 0.0
-        xd = 0.0
-        if int(flags[k]) == PRESCRIBED:
-            x = periodic_table(theta, pres[k], int(vp[k, VP_NPRES]))
+        if st == PRESCRIBED:
+            xs[k] = periodic_table(theta, pres[k], int(vp[k, VP_NPRES]))
+            vs[k] = 0.0
         else:
-            for i in range(n):
-                x += modes[k, i, 2] * y[o + i]
-                xd += modes[k, i, 2] * y[o + n + i]
-        xs[k] = x
-        vs[k] = xd
-        if k == 0:
-            pu, ru, hu, pdn, rdn, hdn = p_up, rho_up, h_up, p, rho, h
-        else:
-            pu, ru, hu, pdn, rdn, hdn = p, rho, h, p_dn, rho_dn, h_dn
-        dp0 = pu - pdn
-        if int(flags[k]) >= IDEAL_OPEN:
+            xs[k], vs[k] = modal_lift(y, o, int(vp[k, VP_N]), modes[k])
+        if st >= IDEAL_OPEN:
             continue
-        nk = int(vp[k, VP_NK])
-        aef = hermite(max(x, 0.0), ft[k], nk, 1) + vp[k, VP_ALEAK]
-        afe = hermite(max(x, 0.0), ft[k], nk, 3)
-        if dp0 >= 0:
-            mf = nozzle(aef, pu, ru, pdn, kappa)
-            hf = mf * hu
+        a, b = (up, cyl_state) if k == 0 else (cyl_state, dn)
+        aef, afe = flow_areas(xs[k], ft[k], vp[k])
+        mflow[k], hflow[k] = orifice_flux(aef, a[0], a[1], a[2], b[0], b[1], b[2], kappa)
+        force[k] = (a[0] - b[0]) * afe
+
+
+@njit(cache=True)
+def _ideal_valve_flows(flags, mflow, hflow, mleak, hleak, h_up, gas, v, vdot, qdot):
+    """An open ideal (lossless, instantaneous) valve passes the flow that holds the cylinder
+    at the boundary pressure (dp/dt = 0)."""
+    m, rho, u, h, p, dp_drho, dp_du = gas
+    for k in range(2):
+        if int(flags[k]) != IDEAL_OPEN:
+            continue
+        mo = mflow[0] - mflow[1] - mleak
+        ho = hflow[0] - hflow[1] - hleak
+        hv = h_up if k == 0 else h
+        num = -dp_drho * (mo / v - rho * vdot / v) - dp_du * (ho - p * vdot + qdot - u * mo) / m
+        den = dp_drho / v + dp_du * (hv - u) / m
+        mv = num / den
+        if k == 0:
+            mflow[0] = mv
+            hflow[0] = mv * hv
         else:
-            mf = -nozzle(aef, pdn, rdn, pu, kappa)
-            hf = mf * hdn
-        mflow[k] = mf
-        hflow[k] = hf
-        force[k] = dp0 * afe
+            mflow[1] = -mv
+            hflow[1] = -mv * hv
 
-    # ideal (lossless, instantaneous) valves hold the cylinder at the boundary pressure
+
+@njit(cache=True)
+def _valve_dynamics(y, flags, vp, modes, xs, vs, force, dy, aux):
+    """Modal equations of both dynamic valves; the contact multipliers into aux."""
+    os_, od, _op, _oq, _ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
     for k in range(2):
-        if int(flags[k]) == IDEAL_OPEN:
-            mo = mflow[0] - mflow[1] - mleak
-            ho = hflow[0] - hflow[1] - hleak
-            hv = h_up if k == 0 else h
-            num = -dp_drho * (mo / v - rho * vdot / v) - dp_du * (ho - p * vdot + qdot - u * mo) / m
-            den = dp_drho / v + dp_du * (hv - u) / m
-            mv = num / den
-            if k == 0:
-                mflow[0] = mv
-                hflow[0] = mv * hv
-            else:
-                mflow[1] = -mv
-                hflow[1] = -mv * hv
-
-    mnet = mflow[0] - mflow[1] - mleak
-    dy[0] = mnet
-    dy[1] = hflow[0] - hflow[1] - hleak - p * vdot + qdot
-
-    # valve dynamics (modal), contact holds via the multiplier lambda
-    for k in range(2):
-        n = int(vp[k, VP_N])
-        o = os_ if k == 0 else od
         st = int(flags[k])
         lam = 0.0
-        if st == PRESCRIBED or st >= IDEAL_OPEN:
-            aux[A_LAM_S + k] = 0.0
-            continue
-        foil = 0.0
-        if vp[k, VP_STICTION] > 0 and st == FREE:
-            gapf = vp[k, VP_H0] + max(xs[k], 0.0)
-            foil = vp[k, VP_KSQ] * vs[k] / gapf**3
-            cap = vp[k, VP_FCAP]
-            foil = min(max(foil, -cap), cap)
-        aport = vp[k, VP_APORT]
-        num = 0.0
-        den = 0.0
-        for i in range(n):
-            w, z, ph, ga = modes[k, i, 0], modes[k, i, 1], modes[k, i, 2], modes[k, i, 3]
-            f0 = force[k] * ga / aport - (vp[k, VP_PRELOAD] + foil) * ph
-            acc = f0 - 2.0 * z * w * y[o + n + i] - w * w * y[o + i]
-            dy[o + i] = y[o + n + i]
-            dy[o + n + i] = acc
-            num += ph * acc
-            den += ph * ph
-        if st == SEAT or st == STOP:
-            lam = -num / den
-            for i in range(n):
-                dy[o + n + i] += lam * modes[k, i, 2]
+        if st != PRESCRIBED and st < IDEAL_OPEN:
+            foil = film_force(st, xs[k], vs[k], vp[k])
+            lam = modal_rhs(y, os_ if k == 0 else od, int(vp[k, VP_N]), modes[k], vp[k], st,
+                            force[k], foil, dy)
         aux[A_LAM_S + k] = lam
 
-    # plenums: volume with a line of inertance and loss to the fixed boundary
+
+@njit(cache=True)
+def _plenum_rhs(y, op, oq, pl, bnd, up, dn, mflow, hflow, dy):
+    """Plenums: volume with a line of inertance and loss to the fixed boundary."""
     for k in range(2):
         if pl[k, PL_HAS] <= 0:
             continue
@@ -381,21 +240,24 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
         area, length, kloss = pl[k, PL_A], pl[k, PL_LEN], pl[k, PL_K]
         mline = y[b + 2]
         if k == 0:
-            dpl = bnd[B_PS] - p_up
-            rline = bnd[B_RHOS] if mline >= 0 else rho_up
-            hline = bnd[B_HS] if mline >= 0 else h_up
+            dpl = bnd[B_PS] - up[0]
+            rline = bnd[B_RHOS] if mline >= 0 else up[1]
+            hline = bnd[B_HS] if mline >= 0 else up[2]
             dy[b] = mline - mflow[0]
             dy[b + 1] = mline * hline - hflow[0]
         else:
-            dpl = p_dn - bnd[B_PD]
-            rline = rho_dn if mline >= 0 else bnd[B_RHOD]
-            hline = h_dn if mline >= 0 else bnd[B_HD]
+            dpl = dn[0] - bnd[B_PD]
+            rline = dn[1] if mline >= 0 else bnd[B_RHOD]
+            hline = dn[2] if mline >= 0 else bnd[B_HD]
             dy[b] = mflow[1] - mline
             dy[b + 1] = hflow[1] - mline * hline
         dy[b + 2] = area / length * (dpl - kloss * mline * abs(mline) / (2.0 * rline * area * area))
         dy[oq + Q_MLINE_S + k] = mline
         dy[oq + Q_HLINE_S + k] = mline * hline
 
+
+@njit(cache=True)
+def _quadratures(oq, p, vdot, qdot, mflow, hflow, mleak, hleak, dy):
     dy[oq + Q_WORK] = -p * vdot
     dy[oq + Q_HEAT] = qdot
     dy[oq + Q_MS_FWD] = max(mflow[0], 0.0)
@@ -407,6 +269,9 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
     dy[oq + Q_MLEAK] = mleak
     dy[oq + Q_HLEAK] = hleak
 
+
+@njit(cache=True)
+def _store_aux(aux, p, temp, xs, vs, mflow, vdot, p_up, p_dn, force, v, qdot):
     aux[A_P] = p
     aux[A_T] = temp
     aux[A_X_S] = xs[0]
@@ -425,241 +290,209 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
 
 
 @njit(cache=True)
+def evaluate(t, y, flags, P, dy, aux):
+    """Right-hand side dy/dt and auxiliary values at (t, y)."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, _ft, _pres, _trace = P
+    _os, _od, op, oq, ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
+    theta = geo[GEO_OMEGA] * t
+    v, dvdth = volume(theta, geo)
+    vdot = dvdth * geo[GEO_OMEGA]
+    m, uu = y[0], y[1]
+    rho = m / v
+    u = uu / m
+    p, temp, mu, kc, cp, dp_drho, dp_du = gas_eval(rho, u, gp, tab)
+    h = u + p / rho
+    kappa = gp[G_KAPPA]
+    for i in range(ny):
+        dy[i] = 0.0
+    up, dn = _side_states(theta, y, op, P, kappa)
+    qdot = _wall_heat(theta, v, rho, temp, mu, kc, cp, geo, cyl)
+    mleak, hleak = _piston_leak(p, rho, h, mu, geo, cyl, bnd)
+    mflow = np.zeros(2)
+    hflow = np.zeros(2)
+    force = np.zeros(2)
+    xs = np.zeros(2)
+    vs = np.zeros(2)
+    _valve_flows(theta, y, flags, P, (p, rho, h), up, dn, kappa, xs, vs, mflow, hflow, force)
+    _ideal_valve_flows(flags, mflow, hflow, mleak, hleak, up[2], (m, rho, u, h, p, dp_drho, dp_du),
+                       v, vdot, qdot)
+    dy[0] = mflow[0] - mflow[1] - mleak
+    dy[1] = hflow[0] - hflow[1] - hleak - p * vdot + qdot
+    _valve_dynamics(y, flags, vp, modes, xs, vs, force, dy, aux)
+    _plenum_rhs(y, op, oq, pl, bnd, up, dn, mflow, hflow, dy)
+    _quadratures(oq, p, vdot, qdot, mflow, hflow, mleak, hleak, dy)
+    _store_aux(aux, p, temp, xs, vs, mflow, vdot, up[0], dn[0], force, v, qdot)
+
+
+# ---------------------------------------------------------------------------------------
+# events
+
+
+@njit(cache=True)
 def event_values(flags, aux, vp, g):
-    """Event functions; an event fires when g goes from > 0 to <= 0."""
+    """Event functions g[2 k] (seat, release or ideal switch) and g[2 k + 1] (stop) of valve
+    k; an event fires when one goes from > 0 to <= 0."""
     for k in range(2):
         st = int(flags[k])
-        x = aux[A_X_S + 2 * k]
-        g[2 * k] = 1.0
-        g[2 * k + 1] = 1.0
-        if st == FREE:
-            g[2 * k] = x
-            if vp[k, VP_HASSTOP] > 0:
-                g[2 * k + 1] = vp[k, VP_STOP] - x
-        elif st == SEAT:
-            g[2 * k] = aux[A_LAM_S + k] + 1e-300
-        elif st == STOP:
-            g[2 * k] = -aux[A_LAM_S + k] + 1e-300
-        elif st == IDEAL_CLOSED:
+        contact_event_values(st, aux[A_X_S + 2 * k], aux[A_LAM_S + k], vp[k], g, 2 * k)
+        if st == IDEAL_CLOSED:
             g[2 * k] = aux[A_P] - aux[A_PUP] if k == 0 else aux[A_PDN] - aux[A_P]
         elif st == IDEAL_OPEN:
             g[2 * k] = aux[A_VDOT] if k == 0 else -aux[A_VDOT]
 
 
 @njit(cache=True)
-def apply_event(kind, k, t, y, flags, vp, modes, ev, nev, aux):
-    """Impact, rest, release or ideal-valve switch of valve k; logs impacts in ev."""
-    ns, nd = int(vp[0, VP_N]), int(vp[1, VP_N])
-    os_, od, op, oq, ny = layout(ns, nd)
-    o = os_ if k == 0 else od
-    n = int(vp[k, VP_N])
+def apply_event(side, k, t, y, flags, vp, modes, ev, nev):
+    """Impact, rest, release or ideal-valve switch of valve k; logs contact events in ev
+    as (time, valve, EventKind, speed). Returns the new event count."""
     st = int(flags[k])
-    if st == FREE:
-        at_stop = kind == 1
-        target = vp[k, VP_STOP] if at_stop else 0.0
-        e = vp[k, VP_ESTOP] if at_stop else vp[k, VP_ESEAT]
-        x = 0.0
-        xd = 0.0
-        sphi2 = 0.0
-        for i in range(n):
-            ph = modes[k, i, 2]
-            x += ph * y[o + i]
-            xd += ph * y[o + n + i]
-            sphi2 += ph * ph
-        speed = abs(xd)
-        rest = speed < vp[k, VP_VREST]
-        if rest:
-            e = 0.0
-        for i in range(n):
-            ph = modes[k, i, 2]
-            y[o + i] += (target - x) * ph / sphi2
-            y[o + n + i] += -(1.0 + e) * xd * ph / sphi2
-        if rest:
-            flags[k] = STOP if at_stop else SEAT
-        if nev < ev.shape[0]:
-            ev[nev, 0] = t
-            ev[nev, 1] = k
-            # 1 seat, 2 stop, 3 rest on the seat, 4 rest on the stop
-            ev[nev, 2] = 1 + kind if not rest else 3 + kind
-            ev[nev, 3] = speed
-        return nev + 1
-    if st == SEAT or st == STOP:
-        flags[k] = FREE
-        if nev < ev.shape[0]:
-            ev[nev, 0] = t
-            ev[nev, 1] = k
-            ev[nev, 2] = 5 if st == SEAT else 6  # 5 release seat, 6 release stop
-            ev[nev, 3] = 0.0
-        return nev + 1
-    if st == IDEAL_CLOSED:
-        flags[k] = IDEAL_OPEN
-    elif st == IDEAL_OPEN:
-        flags[k] = IDEAL_CLOSED
+    if st == IDEAL_CLOSED or st == IDEAL_OPEN:
+        flags[k] = IDEAL_OPEN if st == IDEAL_CLOSED else IDEAL_CLOSED
+        return nev
+    if st == PRESCRIBED:
+        return nev
+    os_, od, _op, _oq, _ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
+    new, kind, speed = contact_event(side, st, y, os_ if k == 0 else od, int(vp[k, VP_N]),
+                                     modes[k], vp[k])
+    flags[k] = new
+    if nev < ev.shape[0]:
+        ev[nev, 0] = t
+        ev[nev, 1] = k
+        ev[nev, 2] = kind
+        ev[nev, 3] = speed
+    return nev + 1
+
+
+# ---------------------------------------------------------------------------------------
+# one revolution
+
+
+@njit(cache=True)
+def _try_step(t, h, y, flags, P, ks, yt, y1, aux1):
+    """The six new stages of a Dormand-Prince step into ks[1..6]; the 5th-order solution
+    into y1 (its right-hand side is k7)."""
+    for st in range(6):
+        D.stage_state(st, h, y, ks, yt, True)
+        evaluate(t + D.TABLEAU_C[st] * h, yt, flags, P, ks[st + 1], aux1)
+    y1[:] = yt
+
+
+@njit(cache=True)
+def _locate(j, g_lo, g_hi, t, h, rc, flags, P, yd, yt, aux, gtmp, br):
+    """Fraction of the step where event function j crosses zero, and the RHS calls."""
+    D.illinois_start(g_lo, g_hi, br)
+    n_rhs = 0
+    for _it in range(D.ILLINOIS_ITERATIONS):
+        s = D.illinois_point(br)
+        D.dense(rc, s, yd)
+        evaluate(t + s * h, yd, flags, P, yt, aux)
+        n_rhs += 1
+        event_values(flags, aux, P[6], gtmp)
+        if D.illinois_update(br, s, gtmp[j]):
+            break
+    return br[1], n_rhs
+
+
+@njit(cache=True)
+def _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br):
+    """The earliest event of the accepted step: (fraction, index or -1, RHS calls)."""
+    s_ev = 2.0
+    i_ev = -1
+    n_rhs = 0
+    for j in range(N_EVENTS):
+        if D.crossed(g0[j], g1[j]):
+            s, n = _locate(j, g0[j], g1[j], t, h, rc, flags, P, yd, yt, aux, gtmp, br)
+            n_rhs += n
+            if s < s_ev:
+                s_ev = s
+                i_ev = j
+    return s_ev, i_ev, n_rhs
+
+
+@njit(cache=True)
+def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd, yt, aux):
+    """Samples on the uniform crank-angle grid up to t_stop; returns the next sample index."""
+    n_out = samples.shape[0]
+    while next_out < n_out:
+        t_out = t0 + period * next_out / n_out
+        if t_out > t_stop:
+            break
+        D.dense(rc, (t_out - t) / h, yd)
+        evaluate(t_out, yd, flags, P, yt, aux)
+        samples[next_out, 0] = t_out
+        samples[next_out, 1:1 + N_AUX] = aux
+        samples[next_out, S_STATES] = flags[0] * STATE_CODE + flags[1]
+        samples[next_out, N_SAMPLE:] = yd
+        next_out += 1
+    return next_out
+
+
+@njit(cache=True)
+def _release_pulled(t, y, flags, P, ev, nev, k1, aux, g0):
+    """A valve held on its seat or stop but already pulled off it (multiplier <= 0) is
+    released before the first step (the rig's rule, INTERFACES.md "Contact")."""
+    for k in range(2):
+        st = int(flags[k])
+        if (st == SEAT or st == STOP) and g0[2 * k + AT_SEAT] <= 0.0:
+            nev = apply_event(AT_SEAT, k, t, y, flags, P[6], P[7], ev, nev)
+            evaluate(t, y, flags, P, k1, aux)
+            event_values(flags, aux, P[6], g0)
+            D.wait_after_switch(g0)
     return nev
 
 
 @njit(cache=True)
-def integrate_revolution(t0, y0, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace,
-                         atol, rtol, hmax, n_out):
-    """Integrate one revolution from t0; returns y, flags, samples, event log and counters."""
+def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
+    """Integrate one revolution from t0; returns y, flags, samples, event log and counters
+    (steps, RHS calls, rejected steps, events, samples, 1 if the revolution completed)."""
     ny = y0.size
-    period = 2.0 * math.pi / geo[GEO_OMEGA]
+    period = 2.0 * math.pi / P[0][GEO_OMEGA]
     t_end = t0 + period
     y = y0.copy()
-    k1 = np.empty(ny)
-    k2 = np.empty(ny)
-    k3 = np.empty(ny)
-    k4 = np.empty(ny)
-    k5 = np.empty(ny)
-    k6 = np.empty(ny)
-    k7 = np.empty(ny)
-    yt = np.empty(ny)
-    y1 = np.empty(ny)
-    rc = np.empty((5, ny))
-    yd = np.empty(ny)
-    aux = np.zeros(N_AUX)
-    aux1 = np.zeros(N_AUX)
-    g0 = np.zeros(4)
-    g1 = np.zeros(4)
-    gtmp = np.zeros(4)
+    ks, yt, y1, yd, rc = D.workspace(ny)
+    aux, aux1 = np.zeros(N_AUX), np.zeros(N_AUX)
+    g0, g1, gtmp, br = np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(5)
     samples = np.zeros((n_out, N_SAMPLE + ny))
-    ev = np.zeros((4096, 4))
-    nev = 0
-    n_rhs = 0
-    n_steps = 0
-    n_reject = 0
-    next_out = 0
+    ev = np.zeros((EVENT_LOG_ROWS, 4))
+    nev, n_rhs, n_steps, n_reject, next_out = 0, 1, 0, 0, 0
     t = t0
-    evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k1, aux)
-    n_rhs += 1
-    event_values(flags, aux, vp, g0)
+    evaluate(t, y, flags, P, ks[0], aux)
+    event_values(flags, aux, P[6], g0)
+    nev = _release_pulled(t, y, flags, P, ev, nev, ks[0], aux, g0)
     h = hmax * 0.1
-    while t < t_end - 1e-15 * period:
-        if n_steps > 2000000:
-            break
+    while t < t_end - 1e-15 * period and n_steps <= MAX_STEPS:
         h = min(h, hmax, t_end - t)
-        # stages
-        for i in range(ny):
-            yt[i] = y[i] + h * A21 * k1[i]
-        evaluate(t + C2 * h, yt, flags,
-                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k2, aux1)
-        for i in range(ny):
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        evaluate(t + C3 * h, yt, flags,
-                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k3, aux1)
-        for i in range(ny):
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        evaluate(t + C4 * h, yt, flags,
-                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k4, aux1)
-        for i in range(ny):
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        evaluate(t + C5 * h, yt, flags,
-                 geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k5, aux1)
-        for i in range(ny):
-            yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-        evaluate(t + h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k6, aux1)
-        for i in range(ny):
-            y1[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        evaluate(t + h, y1, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k7, aux1)
+        _try_step(t, h, y, flags, P, ks, yt, y1, aux1)
         n_rhs += 6
-        err = 0.0
-        for i in range(ny):
-            if atol[i] <= 0:
-                continue
-            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-            sc = atol[i] + rtol * max(abs(y[i]), abs(y1[i]))
-            err += (e / sc) ** 2
-        err = math.sqrt(err / ny)
+        err = D.error_norm(h, y, y1, ks, atol, rtol)
         if not (err <= 1.0):
             n_reject += 1
-            if err != err:
-                h *= 0.1
-            else:
-                h *= max(0.2, 0.9 * err ** -0.2)
+            h = D.rejected_step(h, err)
             if h < 1e-14 * period:
                 break
             continue
         n_steps += 1
-        for i in range(ny):
-            rc[0, i] = y[i]
-            rc[1, i] = y1[i] - y[i]
-            rc[2, i] = h * k1[i] - rc[1, i]
-            rc[3, i] = rc[1, i] - h * k7[i] - rc[2, i]
-            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i]
-                        + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
-        # events on the accepted step
-        event_values(flags, aux1, vp, g1)
-        s_ev = 2.0
-        i_ev = -1
-        for j in range(4):
-            if (g0[j] > 0.0 and g1[j] <= 0.0) or (g0[j] == 0.0 and g1[j] < 0.0):
-                lo, hi = 0.0, 1.0
-                glo, ghi = g0[j], g1[j]
-                side = 0
-                s = 1.0
-                for _it in range(60):
-                    s = (lo * ghi - hi * glo) / (ghi - glo)
-                    dense(rc, s, yd)
-                    evaluate(t + s * h, yd, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres,
-                             trace, yt, aux)
-                    n_rhs += 1
-                    event_values(flags, aux, vp, gtmp)
-                    gs = gtmp[j]
-                    if gs > 0.0:
-                        lo, glo = s, gs
-                        if side == 1:
-                            ghi *= 0.5
-                        side = 1
-                    else:
-                        hi, ghi = s, gs
-                        if side == -1:
-                            glo *= 0.5
-                        side = -1
-                    if hi - lo < 1e-12:
-                        break
-                s = hi
-                if s < s_ev:
-                    s_ev = s
-                    i_ev = j
+        D.dense_coefficients(rc, h, y, y1, ks)
+        event_values(flags, aux1, P[6], g1)
+        s_ev, i_ev, n_loc = _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br)
+        n_rhs += n_loc
         t_stop = t + h if i_ev < 0 else t + s_ev * h
-        # samples on the uniform crank-angle grid
-        while next_out < n_out:
-            t_out = t0 + period * next_out / n_out
-            if t_out > t_stop:
-                break
-            s = (t_out - t) / h
-            dense(rc, s, yd)
-            evaluate(t_out, yd, flags,
-                     geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt, aux)
-            samples[next_out, 0] = t_out
-            for c in range(N_AUX):
-                samples[next_out, 1 + c] = aux[c]
-            samples[next_out, N_AUX + 1] = flags[0] * 10 + flags[1]
-            for i in range(ny):
-                samples[next_out, N_SAMPLE + i] = yd[i]
-            next_out += 1
+        next_out = _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P,
+                                  yd, yt, aux)
         if i_ev < 0:
             t = t + h
-            for i in range(ny):
-                y[i] = y1[i]
-                k1[i] = k7[i]
-            for j in range(4):
-                g0[j] = g1[j]
-            fac = 0.9 * err ** -0.2 if err > 0 else 5.0
-            h *= min(5.0, max(0.2, fac))
-        else:
-            t = t_stop
-            dense(rc, s_ev, y)
-            k = i_ev // 2
-            kind = i_ev % 2
-            nev = apply_event(kind, k, t, y, flags, vp, modes, ev, nev, aux)
-            evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k1, aux)
-            n_rhs += 1
-            event_values(flags, aux, vp, g0)
-            for j in range(4):
-                if g0[j] <= 0.0:
-                    g0[j] = 0.0  # just switched: wait for the function to become positive
-            h = max(h * s_ev, 1e-9 * period)
+            D.advance(y, y1, ks, g0, g1)
+            h = D.accepted_step(h, err)
+            continue
+        t = t_stop
+        D.dense(rc, s_ev, y)
+        nev = apply_event(i_ev % 2, i_ev // 2, t, y, flags, P[6], P[7], ev, nev)
+        evaluate(t, y, flags, P, ks[0], aux)
+        n_rhs += 1
+        event_values(flags, aux, P[6], g0)
+        D.wait_after_switch(g0)
+        h = max(h * s_ev, 1e-9 * period)
     counters = np.array([n_steps, n_rhs, n_reject, nev, next_out,
                         1.0 if t >= t_end - 1e-12 * period else 0.0])
     return y, flags, samples, ev[:min(nev, ev.shape[0])], counters
+

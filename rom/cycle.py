@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from rom import _kernels as K
+from rom._dynamics import N_VP_HEAD
 from rom.errors import ConvergenceError, ModelError
 from rom.events import ValveEvents, entitlement_lifts, valve_events
 from rom.kinematics import Kinematics
@@ -165,6 +166,12 @@ class _Arrays:
     ns: int
     nd: int
 
+    @property
+    def kernel(self) -> tuple:
+        """The arrays in the order of the kernel's ``P`` tuple (rom._kernels)."""
+        return (self.geo, self.gp, self.tab, self.cyl, self.bnd, self.pl, self.vp, self.modes,
+                self.ft, self.pres, self.trace)
+
 
 def _trace_table(trace, n=720):
     deg, p = (np.asarray(a, float) for a in trace)
@@ -173,8 +180,8 @@ def _trace_table(trace, n=720):
 
 
 def _valve_rows(v: ValveModel, prescribed, trace, n_trace):
-    row = np.zeros(K.N_VP)
-    row[:K.VP_FCAP + 1] = v.kernel_parameters()
+    row = np.zeros(K.N_VP_CYCLE)
+    row[:N_VP_HEAD] = v.kernel_parameters()
     row[K.VP_NPRES] = PRESCRIBED_POINTS if prescribed is not None else 0
     row[K.VP_HASTRACE] = 1.0 if trace is not None else 0.0
     row[K.VP_NTRACE] = n_trace
@@ -314,9 +321,8 @@ def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleR
         if flags[1] == K.IDEAL_OPEN:  # an ideal discharge valve closes at TDC
             flags[1] = K.IDEAL_CLOSED
         y_end, flags, samples, impacts, counters = K.integrate_revolution(
-            0.0, y_start, flags, arr.geo, arr.gp, arr.tab, arr.cyl, arr.bnd, arr.pl, arr.vp,
-            arr.modes, arr.ft, arr.pres, arr.trace, arr.atol,
-            inputs.solver.relative_tolerance, arr.hmax, inputs.solver.output_points)
+            0.0, y_start, flags, arr.kernel, arr.atol, inputs.solver.relative_tolerance,
+            arr.hmax, inputs.solver.output_points)
         if counters[5] < 1:
             raise ConvergenceError(
                 f"cycle {cycle}: the integrator stalled at crank angle "
@@ -552,8 +558,7 @@ def revolution(inputs: CycleInputs, state: np.ndarray, flags, *, t0: float = 0.0
     arr = _arrays(inputs)
     flags = np.array(flags, dtype=np.float64)
     y, flags, samples, impacts, counters = K.integrate_revolution(
-        t0, np.array(state, float), flags, arr.geo, arr.gp, arr.tab, arr.cyl, arr.bnd, arr.pl,
-        arr.vp, arr.modes, arr.ft, arr.pres, arr.trace, arr.atol,
+        t0, np.array(state, float), flags, arr.kernel, arr.atol,
         inputs.solver.relative_tolerance, arr.hmax, inputs.solver.output_points)
     return y, flags, samples, impacts
 

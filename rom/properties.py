@@ -92,7 +92,7 @@ class GasModel:
 
     def state_ph(self, pressure_pa: float, enthalpy_j_kg: float) -> tuple[float, float]:
         """(rho, u) at (p, h) through the kernel's own property model (no CoolProp call)."""
-        from rom._kernels import state_ph
+        from rom._gas import state_ph
 
         r = self.rating
         if self.kind == "polytropic":
@@ -117,7 +117,7 @@ class GasModel:
 
     def pressure_temperature(self, rho, u):
         """Vectorised (p, T) from (rho, u), through the same kernel as the cycle."""
-        from rom._kernels import gas_eval
+        from rom._gas import gas_eval
 
         rho, u = np.broadcast_arrays(np.asarray(rho, float), np.asarray(u, float))
         out = np.array([gas_eval(a, b, self.params, self.tables)[:2]

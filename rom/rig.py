@@ -10,7 +10,7 @@ constant supply can show the reed oscillating about a mean lift (the paper's Fig
 
 Network equations (ideal gas, SI):
 
-* disc and valve: isentropic compressible orifices (:func:`rom._kernels.nozzle`) with the
+* disc and valve: isentropic compressible orifices (:func:`rom._dynamics.nozzle`) with the
   disc's effective open area ``Cd A_disc(t)`` and the valve's ``A_ef(x)``;
 * manifold, volume ``V``: ``dm/dt = mdot_disc - mdot_valve``; adiabatic
   ``dU/dt = mdot_disc h_in - mdot_valve h_out`` (``p = (kappa - 1) U / V``) or isothermal
@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rom import _rig_kernel as K
+from rom._dynamics import N_VP, N_VP_HEAD, VP_MADD
 from rom.errors import ModelError
 from rom.events import PROMINENCE_FRACTION, prominences
 from rom.flow import pchip_slopes
@@ -248,9 +249,9 @@ def _tables(inp: RigInputs):
 
 
 def _valve_vector(v: ValveModel, madd: float) -> tuple[np.ndarray, np.ndarray]:
-    vp = np.zeros(K.N_V)
-    vp[:K.V_FCAP + 1] = v.kernel_parameters()
-    vp[K.V_MADD] = madd
+    vp = np.zeros(N_VP)
+    vp[:N_VP_HEAD] = v.kernel_parameters()
+    vp[VP_MADD] = madd
     modes = np.array([[m.omega_rad_s, m.damping_ratio, m.phi_port, m.gamma_port]
                       for m in v.modes])
     return vp, modes
@@ -300,9 +301,10 @@ def simulate_rig(inputs: RigInputs) -> RigResult:
         raise ModelError("rig: duration_s * sample_rate_hz gives fewer than 3 samples")
     t0 = time.perf_counter()
     samples, impacts, counters = K.integrate(
-        float(inputs.duration_s), y0, float(flag), g, disc, trace, vp,
-        np.ascontiguousarray(modes), np.ascontiguousarray(v.flow.hermite_table[:, :5]), atol,
-        float(inputs.relative_tolerance), _max_step(inputs), n_out)
+        float(inputs.duration_s), y0, float(flag),
+        (g, disc, trace, vp, np.ascontiguousarray(modes),
+         np.ascontiguousarray(v.flow.hermite_table[:, :5])),
+        atol, float(inputs.relative_tolerance), _max_step(inputs), n_out)
     wall = time.perf_counter() - t0
     if counters[4] < 1:
         t_last = samples[-1, 0] if samples.size else 0.0

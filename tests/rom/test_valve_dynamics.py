@@ -150,15 +150,49 @@ def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):
     assert errors[-1] < 1e-8
 
 
-def test_both_kernels_share_the_valve_parameter_layout(default_inputs):
-    """ValveModel.kernel_parameters() fills the head of the cycle's and the rig's valve
-    vectors: their index lists must agree entry for entry."""
-    from rom import _rig_kernel as RK
+def test_both_kernels_read_one_valve_vector(default_inputs):
+    """The cycle and the rig hand the shared core (rom._dynamics) the same valve vector:
+    ValveModel.kernel_parameters() as its head, the point mass at the port after it; the
+    cycle's own columns come after the shared ones."""
+    from rom import _dynamics as DY
+    from rom.cycle import _arrays
+    from rom.rig import _valve_vector
     from rom.valve import N_KERNEL_PARAMETERS
 
-    cycle = [K.VP_N, K.VP_HASSTOP, K.VP_STOP, K.VP_ESEAT, K.VP_ESTOP, K.VP_PRELOAD, K.VP_APORT,
-             K.VP_ALEAK, K.VP_VREST, K.VP_NK, K.VP_STICTION, K.VP_KSQ, K.VP_H0, K.VP_FCAP]
-    rig = [RK.V_N, RK.V_HASSTOP, RK.V_STOP, RK.V_ESEAT, RK.V_ESTOP, RK.V_PRELOAD, RK.V_APORT,
-           RK.V_ALEAK, RK.V_VREST, RK.V_NK, RK.V_STICTION, RK.V_KSQ, RK.V_H0, RK.V_FCAP]
-    assert cycle == rig == list(range(N_KERNEL_PARAMETERS))
-    assert default_inputs.suction.kernel_parameters().size == N_KERNEL_PARAMETERS
+    v = default_inputs.suction
+    assert N_KERNEL_PARAMETERS == DY.N_VP_HEAD == v.kernel_parameters().size
+    cycle_row = _arrays(default_inputs).vp[0]
+    rig_row, _modes = _valve_vector(v, 0.0)
+    assert rig_row.size == DY.N_VP
+    assert np.array_equal(cycle_row[:DY.N_VP], rig_row)
+    assert min(K.VP_NPRES, K.VP_HASTRACE, K.VP_NTRACE) == DY.N_VP
+
+
+def test_event_kinds_are_named(default_inputs):
+    """The event log's kind column holds EventKind values (no magic numbers): a valve
+    released from 1 mm hits the seat (SEAT_IMPACT) before anything else."""
+    from rom._dynamics import EventKind, ValveState
+
+    _y, _f, _s, impacts = _release(_inputs(default_inputs), 1e-3)
+    kinds = {EventKind(int(k)) for k in impacts[impacts[:, 1] == 0, 2]}
+    assert EventKind(int(impacts[0, 2])) is EventKind.SEAT_IMPACT
+    assert kinds <= {EventKind.SEAT_IMPACT, EventKind.SEAT_REST, EventKind.SEAT_RELEASE}
+    assert K.SEAT == ValveState.SEAT and K.FREE == ValveState.FREE
+
+
+def test_a_held_valve_pulled_off_its_seat_at_the_start_is_released(default_inputs):
+    """Started held on the seat with a preload pulling it open (negative preload: the
+    multiplier is negative from t = 0), the valve is released at once (SEAT_RELEASE at t0)
+    and then moves away from the seat, as the rig kernel has always done. Without the rule
+    it stayed glued to the seat until the multiplier crossed zero from above."""
+    from rom._dynamics import EventKind
+
+    inputs = _inputs(default_inputs, preload=-0.05)
+    y, flags = initial_state(inputs)
+    flags[0] = K.SEAT
+    _y, _f, samples, impacts = revolution(inputs, y, flags)
+    first = impacts[impacts[:, 1] == 0][0]
+    assert first[0] == 0.0 and EventKind(int(first[2])) is EventKind.SEAT_RELEASE
+    # a pull of 0.05 N on k x = F: the reed leaves the seat (lift of order F / k)
+    k = inputs.suction.modal_stiffness_n_per_m
+    assert samples[:, 1 + K.A_X_S].max() > 0.5 * 0.05 / k

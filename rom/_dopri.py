@@ -30,8 +30,8 @@ def dense(rc, s, out):
         out[i] = rc[0, i] + s * (rc[1, i] + (1 - s) * inner)
 
 
-# the stage rows of the tableau (row 5: the 5th-order solution, evaluated as stage 7), the
-# stage times, and the error and dense-output weights, all over the stages k1 .. k7
+# the stage rows of the tableau (row 5: the 5th-order solution, evaluated as stage 7) and
+# the stage times of k2 .. k7
 TABLEAU_A = np.array([
     [A21, 0.0, 0.0, 0.0, 0.0, 0.0],
     [A31, A32, 0.0, 0.0, 0.0, 0.0],
@@ -55,7 +55,7 @@ def workspace(ny):
             np.empty((5, ny)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stage_state(st, h, y, ks, yt, step_scaled_first):
     """The state at which stage st + 2 is evaluated (st = 5: the 5th-order solution).
 
@@ -76,7 +76,7 @@ def stage_state(st, h, y, ks, yt, step_scaled_first):
         yt[i] = y[i] + h * acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def error_norm(h, y, y1, ks, atol, rtol):
     """RMS of the embedded error estimate over the components with atol > 0."""
     err = 0.0
@@ -90,7 +90,7 @@ def error_norm(h, y, y1, ks, atol, rtol):
     return math.sqrt(err / y.size)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dense_coefficients(rc, h, y, y1, ks):
     """Coefficients of the dense output over the accepted step from y to y1 (for dense)."""
     for i in range(y.size):
@@ -102,7 +102,7 @@ def dense_coefficients(rc, h, y, y1, ks):
                         + D6 * ks[5, i] + D7 * ks[6, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rejected_step(h, err):
     """The next try after a rejected step (a tenth if the error is not a number)."""
     if err != err:
@@ -110,28 +110,30 @@ def rejected_step(h, err):
     return h * max(0.2, 0.9 * err ** -0.2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accepted_step(h, err):
     """The next step after an accepted one (growth between 0.2 and 5)."""
     fac = 0.9 * err ** -0.2 if err > 0 else 5.0
     return h * min(5.0, max(0.2, fac))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance(y, y1, ks, g0, g1):
     """Accept the step without an event: y = y1, k1 = k7 (FSAL), event values carried."""
-    y[:] = y1
-    ks[0, :] = ks[6]
-    g0[:] = g1
+    for i in range(y.size):
+        y[i] = y1[i]
+        ks[0, i] = ks[6, i]
+    for j in range(g0.size):
+        g0[j] = g1[j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def crossed(g0, g1):
     """An event function went from > 0 to <= 0 (or, just switched at 0, below it)."""
     return (g0 > 0.0 and g1 <= 0.0) or (g0 == 0.0 and g1 < 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wait_after_switch(g0):
     """After a switch, event functions at or below zero wait until they become positive."""
     for j in range(g0.size):
@@ -139,19 +141,19 @@ def wait_after_switch(g0):
             g0[j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def illinois_start(g_lo, g_hi, br):
     """Bracket [0, 1] of the step with the event values at its ends (Illinois regula falsi)."""
     br[0], br[1], br[2], br[3], br[4] = 0.0, 1.0, g_lo, g_hi, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def illinois_point(br):
     """The next trial fraction of the step: the secant through the bracket."""
     return (br[0] * br[3] - br[1] * br[2]) / (br[3] - br[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def illinois_update(br, s, gs):
     """Shrink the bracket with the event value gs at s (halving the stale end's value when
     the same side moves twice); True when it is narrower than EVENT_TOLERANCE. br[1] is the

@@ -14,8 +14,10 @@ sits over an orifice. This module holds everything both kernels do with it:
   (:func:`contact_event_values`) and the impact / rest / release rule (:func:`contact_event`).
 
 A valve's modal coordinates sit in the state vector ``y`` at ``o .. o + n - 1`` and its modal
-velocities at ``o + n .. o + 2 n - 1``; ``modes`` is its ``(n, 4)`` table of (omega, zeta,
-phi_port, gamma_port).
+velocities at ``o + n .. o + 2 n - 1``. The valve arrays have the valve index k first, also
+in the rig's one-valve kernel: ``vp[k]`` its valve vector, ``modes[k]`` its ``(n, 4)`` table
+of (omega, zeta, phi_port, gamma_port), ``ft[k]`` its flow table. They are indexed, never
+sliced, in the right-hand side: a slice costs two reference-count updates per call.
 """
 
 from __future__ import annotations
@@ -105,7 +107,7 @@ def nozzle(area, p0, rho0, p1, kappa):
     return area * math.sqrt(p0 * rho0 * psi2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def orifice_flux(area, pa, rho_a, h_a, pb, rho_b, h_b, kappa):
     """Signed mass flow and enthalpy flux through an orifice, positive from side a to side b;
     the upstream side's stagnation state drives it and its enthalpy is carried."""
@@ -117,78 +119,80 @@ def orifice_flux(area, pa, rho_a, h_a, pb, rho_b, h_b, kappa):
 
 
 @njit(cache=True)
-def hermite(x, ft, nk, col):
-    """Monotone cubic (PCHIP) table value at x; clamped to the table range."""
-    if x <= ft[0, 0]:
-        return ft[0, col]
-    if x >= ft[nk - 1, 0]:
-        return ft[nk - 1, col]
+def hermite(x, ft, k, nk, col):
+    """Monotone cubic (PCHIP) value at x of table k of ft (tables, rows, columns: x, then
+    value / slope pairs); clamped to the table range."""
+    if x <= ft[k, 0, 0]:
+        return ft[k, 0, col]
+    if x >= ft[k, nk - 1, 0]:
+        return ft[k, nk - 1, col]
     lo, hi = 0, nk - 1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if ft[mid, 0] <= x:
+        if ft[k, mid, 0] <= x:
             lo = mid
         else:
             hi = mid
-    h = ft[hi, 0] - ft[lo, 0]
-    s = (x - ft[lo, 0]) / h
+    h = ft[k, hi, 0] - ft[k, lo, 0]
+    s = (x - ft[k, lo, 0]) / h
     h00 = (1 + 2 * s) * (1 - s) ** 2
     h10 = s * (1 - s) ** 2
     h01 = s * s * (3 - 2 * s)
     h11 = s * s * (s - 1)
-    return (h00 * ft[lo, col] + h10 * h * ft[lo, col + 1] + h01 * ft[hi, col]
-            + h11 * h * ft[hi, col + 1])
+    return (h00 * ft[k, lo, col] + h10 * h * ft[k, lo, col + 1] + h01 * ft[k, hi, col]
+            + h11 * h * ft[k, hi, col + 1])
 
 
-@njit(cache=True)
-def modal_lift(y, o, n, modes):
+@njit(cache=True, inline="always")
+def modal_lift(y, o, n, modes, k):
     """Port lift x and its rate x' from the modal state."""
     x = 0.0
     xd = 0.0
     for i in range(n):
-        x += modes[i, M_PHI] * y[o + i]
-        xd += modes[i, M_PHI] * y[o + n + i]
+        x += modes[k, i, M_PHI] * y[o + i]
+        xd += modes[k, i, M_PHI] * y[o + n + i]
     return x, xd
 
 
-@njit(cache=True)
-def flow_areas(x, ft, vp):
-    """Effective flow area (with the closed-valve leak) and force area at lift x."""
-    nk = int(vp[VP_NK])
+@njit(cache=True, inline="always")
+def flow_areas(x, ft, vp, k):
+    """Effective flow area (with the closed-valve leak) and force area of valve k at lift x."""
+    nk = int(vp[k, VP_NK])
     xa = max(x, 0.0)
-    return hermite(xa, ft, nk, FT_AEF) + vp[VP_ALEAK], hermite(xa, ft, nk, FT_AFE)
+    return hermite(xa, ft, k, nk, FT_AEF) + vp[k, VP_ALEAK], hermite(xa, ft, k, nk, FT_AFE)
 
 
-@njit(cache=True)
-def squeeze_film_force(x, xd, vp):
+@njit(cache=True, inline="always")
+def squeeze_film_force(x, xd, vp, k):
     """Reynolds squeeze-film force ``K x' / (h0 + x)^3`` over the seat land, capped."""
-    f = vp[VP_KSQ] * xd / (vp[VP_H0] + max(x, 0.0)) ** 3
-    cap = vp[VP_FCAP]
+    f = vp[k, VP_KSQ] * xd / (vp[k, VP_H0] + max(x, 0.0)) ** 3
+    cap = vp[k, VP_FCAP]
     return min(max(f, -cap), cap)
 
 
-@njit(cache=True)
-def film_force(state, x, xd, vp):
+@njit(cache=True, inline="always")
+def film_force(state, x, xd, vp, k):
     """The oil force on a free valve with stiction enabled (0 otherwise)."""
-    if vp[VP_STICTION] > 0 and state == FREE:
-        return squeeze_film_force(x, xd, vp)
+    if vp[k, VP_STICTION] > 0 and state == FREE:
+        return squeeze_film_force(x, xd, vp, k)
     return 0.0
 
 
-@njit(cache=True)
-def modal_rhs(y, o, n, modes, vp, state, force, foil, dy):
+@njit(cache=True, inline="always")
+def modal_rhs(y, o, n, modes, vp, k, state, force, foil, dy):
     """Modal equations of one valve into dy; returns the contact multiplier lambda.
 
     ``q_i'' = force gamma_i / A_port - (F_preload + F_oil) phi_i - 2 zeta_i w_i q_i'
     - w_i^2 q_i + lambda phi_i``, with lambda holding ``x'' = 0`` on the seat or the stop, and a
     point mass ``m_a`` at the port (``M = I + m_a phi phi^T``, inverted by Sherman-Morrison).
     """
-    aport = vp[VP_APORT]
+    aport = vp[k, VP_APORT]
     num = 0.0
     sphi2 = 0.0
     for i in range(n):
-        w, z, ph, ga = modes[i, M_OMEGA], modes[i, M_ZETA], modes[i, M_PHI], modes[i, M_GAMMA]
-        acc = (force * ga / aport - (vp[VP_PRELOAD] + foil) * ph
+        w, z = modes[k, i, M_OMEGA], modes[k, i, M_ZETA]
+        ph, ga = modes[k, i, M_PHI], modes[k, i, M_GAMMA]
+        acc = (force * ga / aport - (vp[k, VP_PRELOAD] + foil) * ph
                - 2.0 * z * w * y[o + n + i] - w * w * y[o + i])
         dy[o + i] = y[o + n + i]
         dy[o + n + i] = acc
@@ -198,28 +202,28 @@ def modal_rhs(y, o, n, modes, vp, state, force, foil, dy):
     if state == SEAT or state == STOP:
         lam = -num / sphi2
         for i in range(n):
-            dy[o + n + i] += lam * modes[i, M_PHI]
-    madd = vp[VP_MADD]
+            dy[o + n + i] += lam * modes[k, i, M_PHI]
+    madd = vp[k, VP_MADD]
     if madd > 0.0:
         pr = 0.0
         for i in range(n):
-            pr += modes[i, M_PHI] * dy[o + n + i]
+            pr += modes[k, i, M_PHI] * dy[o + n + i]
         c = madd / (1.0 + madd * sphi2)
         for i in range(n):
-            dy[o + n + i] -= c * modes[i, M_PHI] * pr
+            dy[o + n + i] -= c * modes[k, i, M_PHI] * pr
     return lam
 
 
-@njit(cache=True)
-def contact_event_values(state, x, lam, vp, g, j):
+@njit(cache=True, inline="always")
+def contact_event_values(state, x, lam, vp, k, g, j):
     """The valve's two event functions into g[j] (seat or release) and g[j + 1] (stop);
     an event fires when one goes from > 0 to <= 0. A valve in no contact state keeps 1."""
     g[j + AT_SEAT] = 1.0
     g[j + AT_STOP] = 1.0
     if state == FREE:
         g[j + AT_SEAT] = x
-        if vp[VP_HASSTOP] > 0:
-            g[j + AT_STOP] = vp[VP_STOP] - x
+        if vp[k, VP_HASSTOP] > 0:
+            g[j + AT_STOP] = vp[k, VP_STOP] - x
     elif state == SEAT:
         g[j + AT_SEAT] = lam + 1e-300
     elif state == STOP:
@@ -227,7 +231,7 @@ def contact_event_values(state, x, lam, vp, g, j):
 
 
 @njit(cache=True)
-def contact_event(side, state, y, o, n, modes, vp):
+def contact_event(side, state, y, o, n, modes, vp, k):
     """Impact (or rest) of a free valve at the seat or the stop, or release of a held one.
 
     Impact: the port velocity is reversed with restitution ``e`` and the lift put exactly on
@@ -237,22 +241,22 @@ def contact_event(side, state, y, o, n, modes, vp):
     if state != FREE:
         return FREE, SEAT_RELEASE if state == SEAT else STOP_RELEASE, 0.0
     at_stop = side == AT_STOP
-    target = vp[VP_STOP] if at_stop else 0.0
-    e = vp[VP_ESTOP] if at_stop else vp[VP_ESEAT]
+    target = vp[k, VP_STOP] if at_stop else 0.0
+    e = vp[k, VP_ESTOP] if at_stop else vp[k, VP_ESEAT]
     x = 0.0
     xd = 0.0
     sphi2 = 0.0
     for i in range(n):
-        ph = modes[i, M_PHI]
+        ph = modes[k, i, M_PHI]
         x += ph * y[o + i]
         xd += ph * y[o + n + i]
         sphi2 += ph * ph
     speed = abs(xd)
-    rest = speed < vp[VP_VREST]
+    rest = speed < vp[k, VP_VREST]
     if rest:
         e = 0.0
     for i in range(n):
-        ph = modes[i, M_PHI]
+        ph = modes[k, i, M_PHI]
         y[o + i] += (target - x) * ph / sphi2
         y[o + n + i] += -(1.0 + e) * xd * ph / sphi2
     if rest:

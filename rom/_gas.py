@@ -50,12 +50,7 @@ def gas_eval(rho, u, gp, tab):
         n = gp[G_N]
         p = gp[G_PREF] * (rho / gp[G_RHOREF]) ** n
         return p, p / (rho * gp[G_R]), gp[G_MU], gp[G_K], gp[G_CP], n * p / rho, 0.0
-    return _table_eval(rho, u, gp, tab)
-
-
-@njit(cache=True)
-def _table_eval(rho, u, gp, tab):
-    """Real gas: bilinear in (ln rho, u), with the pressure derivatives of the same patch."""
+    # real gas: bilinear in (ln rho, u), with the pressure derivatives of the same patch
     lnr = math.log(rho)
     fi = (lnr - gp[G_LNRHO0]) / gp[G_DLNRHO]
     fj = (u - gp[G_U0]) / gp[G_DU]

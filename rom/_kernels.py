@@ -7,8 +7,8 @@ rig; the gas is :mod:`rom._gas`; the Dormand-Prince step is :mod:`rom._dopri`.
 State vector ``y`` (see ``layout``): cylinder mass and internal energy, modal coordinates
 and velocities of the suction and the discharge valve, suction and discharge plenum
 (mass, internal energy, line mass flow), and quadratures (work, heat, masses, enthalpies).
-The kernel's arrays travel as one tuple ``P`` (``rom.cycle._Arrays.kernel``):
-``(geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace)``.
+The kernel's arrays travel between the step functions as one tuple ``P``
+(``rom.cycle._Arrays.kernel``): ``(geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace)``.
 
 Valve states (``flags``, :class:`rom._dynamics.ValveState`): FREE, SEAT (held on the seat),
 STOP (held on the stop), PRESCRIBED (lift given as a function of crank angle), IDEAL_OPEN /
@@ -75,7 +75,7 @@ EVENT_LOG_ROWS = 4096
 MAX_STEPS = 2000000
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def layout(ns, nd):
     os_ = 2
     od = os_ + 2 * ns
@@ -84,7 +84,7 @@ def layout(ns, nd):
     return os_, od, op, oq, oq + NQ
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def volume(theta, geo):
     r, rod = geo[GEO_R], geo[GEO_L]
     s2 = (r / rod * math.sin(theta)) ** 2
@@ -94,7 +94,7 @@ def volume(theta, geo):
     return geo[GEO_VC] + geo[GEO_AP] * disp, dvdth
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def periodic_table(theta, tbl, n):
     """Linear interpolation of a table uniform in crank angle over [0, 2 pi)."""
     tw = theta % (2.0 * math.pi)
@@ -108,39 +108,38 @@ def periodic_table(theta, tbl, n):
 # right-hand side, part by part
 
 
-@njit(cache=True)
-def _traced(theta, p, rho, h, vrow, tbl, kappa):
+@njit(cache=True, inline="always")
+def _traced(theta, p, rho, h, vp, trace, k, kappa):
     """A boundary state (p, rho, h) moved isentropically to a measured pressure trace."""
-    if vrow[VP_HASTRACE] <= 0:
+    if vp[k, VP_HASTRACE] <= 0:
         return p, rho, h
-    p_tr = periodic_table(theta, tbl, int(vrow[VP_NTRACE]))
+    p_tr = periodic_table(theta, trace[k], int(vp[k, VP_NTRACE]))
     rho = rho * (p_tr / p) ** (1.0 / kappa)
     h = h + (p_tr - p) / rho  # isentropic: dh = dp / rho
     return p_tr, rho, h
 
 
-@njit(cache=True)
-def _plenum_gas(y, b, plrow, gp, tab):
+@njit(cache=True, inline="always")
+def _plenum_gas(y, b, pl, k, gp, tab):
     """(p, rho, h) of a plenum's gas from its mass and internal energy at y[b], y[b + 1]."""
-    rho = y[b] / plrow[PL_V]
+    rho = y[b] / pl[k, PL_V]
     p = gas_eval(rho, y[b + 1] / y[b], gp, tab)[0]
     return p, rho, y[b + 1] / y[b] + p / rho
 
 
-@njit(cache=True)
-def _side_states(theta, y, op, P, kappa):
+@njit(cache=True, inline="always")
+def _side_states(theta, y, op, gp, tab, bnd, pl, vp, trace, kappa):
     """Gas states beyond each valve: the boundary (or its trace), or the plenum."""
-    _geo, gp, tab, _cyl, bnd, pl, vp, _modes, _ft, _pres, trace = P
-    up = _traced(theta, bnd[B_PS], bnd[B_RHOS], bnd[B_HS], vp[0], trace[0], kappa)
-    dn = _traced(theta, bnd[B_PD], bnd[B_RHOD], bnd[B_HD], vp[1], trace[1], kappa)
+    up = _traced(theta, bnd[B_PS], bnd[B_RHOS], bnd[B_HS], vp, trace, 0, kappa)
+    dn = _traced(theta, bnd[B_PD], bnd[B_RHOD], bnd[B_HD], vp, trace, 1, kappa)
     if pl[0, PL_HAS] > 0:
-        up = _plenum_gas(y, op, pl[0], gp, tab)
+        up = _plenum_gas(y, op, pl, 0, gp, tab)
     if pl[1, PL_HAS] > 0:
-        dn = _plenum_gas(y, op + 3, pl[1], gp, tab)
+        dn = _plenum_gas(y, op + 3, pl, 1, gp, tab)
     return up, dn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wall_heat(theta, v, rho, temp, mu, kc, cp, geo, cyl):
     """Wall heat flow into the gas (Adair, Qvale and Pearson 1972)."""
     if cyl[CYL_HEAT] <= 0:
@@ -156,7 +155,7 @@ def _wall_heat(theta, v, rho, temp, mu, kc, cp, geo, cyl):
     return hcoef * area * (cyl[CYL_TWALL] - temp)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _piston_leak(p, rho, h, mu, geo, cyl, bnd):
     """Laminar leak past the piston to the shell at suction pressure: (mass, enthalpy) out."""
     if cyl[CYL_GAP] <= 0:
@@ -171,11 +170,11 @@ def _piston_leak(p, rho, h, mu, geo, cyl, bnd):
     return mleak, mleak * bnd[B_HS]
 
 
-@njit(cache=True)
-def _valve_flows(theta, y, flags, P, cyl_state, up, dn, kappa, xs, vs, mflow, hflow, force):
+@njit(cache=True, inline="always")
+def _valve_flows(theta, y, flags, vp, modes, ft, pres, cyl_state, up, dn, kappa, xs, vs, mflow,
+                 hflow, force):
     """Lift, signed mass and enthalpy flow (into the cylinder through the suction valve, out
     of it through the discharge valve) and pressure force of both valves."""
-    _geo, _gp, _tab, _cyl, _bnd, _pl, vp, modes, ft, pres, _trace = P
     ns = int(vp[0, VP_N])
     os_, od, _op, _oq, _ny = layout(ns, int(vp[1, VP_N]))
     for k in range(2):
@@ -185,16 +184,16 @@ def _valve_flows(theta, y, flags, P, cyl_state, up, dn, kappa, xs, vs, mflow, hf
             xs[k] = periodic_table(theta, pres[k], int(vp[k, VP_NPRES]))
             vs[k] = 0.0
         else:
-            xs[k], vs[k] = modal_lift(y, o, int(vp[k, VP_N]), modes[k])
+            xs[k], vs[k] = modal_lift(y, o, int(vp[k, VP_N]), modes, k)
         if st >= IDEAL_OPEN:
             continue
         a, b = (up, cyl_state) if k == 0 else (cyl_state, dn)
-        aef, afe = flow_areas(xs[k], ft[k], vp[k])
+        aef, afe = flow_areas(xs[k], ft, vp, k)
         mflow[k], hflow[k] = orifice_flux(aef, a[0], a[1], a[2], b[0], b[1], b[2], kappa)
         force[k] = (a[0] - b[0]) * afe
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ideal_valve_flows(flags, mflow, hflow, mleak, hleak, h_up, gas, v, vdot, qdot):
     """An open ideal (lossless, instantaneous) valve passes the flow that holds the cylinder
     at the boundary pressure (dp/dt = 0)."""
@@ -216,7 +215,7 @@ def _ideal_valve_flows(flags, mflow, hflow, mleak, hleak, h_up, gas, v, vdot, qd
             hflow[1] = -mv * hv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _valve_dynamics(y, flags, vp, modes, xs, vs, force, dy, aux):
     """Modal equations of both dynamic valves; the contact multipliers into aux."""
     os_, od, _op, _oq, _ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
@@ -224,13 +223,13 @@ def _valve_dynamics(y, flags, vp, modes, xs, vs, force, dy, aux):
         st = int(flags[k])
         lam = 0.0
         if st != PRESCRIBED and st < IDEAL_OPEN:
-            foil = film_force(st, xs[k], vs[k], vp[k])
-            lam = modal_rhs(y, os_ if k == 0 else od, int(vp[k, VP_N]), modes[k], vp[k], st,
+            foil = film_force(st, xs[k], vs[k], vp, k)
+            lam = modal_rhs(y, os_ if k == 0 else od, int(vp[k, VP_N]), modes, vp, k, st,
                             force[k], foil, dy)
         aux[A_LAM_S + k] = lam
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _plenum_rhs(y, op, oq, pl, bnd, up, dn, mflow, hflow, dy):
     """Plenums: volume with a line of inertance and loss to the fixed boundary."""
     for k in range(2):
@@ -256,7 +255,7 @@ def _plenum_rhs(y, op, oq, pl, bnd, up, dn, mflow, hflow, dy):
         dy[oq + Q_HLINE_S + k] = mline * hline
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quadratures(oq, p, vdot, qdot, mflow, hflow, mleak, hleak, dy):
     dy[oq + Q_WORK] = -p * vdot
     dy[oq + Q_HEAT] = qdot
@@ -270,7 +269,7 @@ def _quadratures(oq, p, vdot, qdot, mflow, hflow, mleak, hleak, dy):
     dy[oq + Q_HLEAK] = hleak
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _store_aux(aux, p, temp, xs, vs, mflow, vdot, p_up, p_dn, force, v, qdot):
     aux[A_P] = p
     aux[A_T] = temp
@@ -290,9 +289,9 @@ def _store_aux(aux, p, temp, xs, vs, mflow, vdot, p_up, p_dn, force, v, qdot):
 
 
 @njit(cache=True)
-def evaluate(t, y, flags, P, dy, aux):
-    """Right-hand side dy/dt and auxiliary values at (t, y)."""
-    geo, gp, tab, cyl, bnd, pl, vp, modes, _ft, _pres, _trace = P
+def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, dy, aux):
+    """Right-hand side dy/dt and auxiliary values at (t, y); the arrays are those of ``P``
+    (passed one by one: unpacking the tuple in here costs reference counting per call)."""
     _os, _od, op, oq, ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
     theta = geo[GEO_OMEGA] * t
     v, dvdth = volume(theta, geo)
@@ -305,7 +304,7 @@ def evaluate(t, y, flags, P, dy, aux):
     kappa = gp[G_KAPPA]
     for i in range(ny):
         dy[i] = 0.0
-    up, dn = _side_states(theta, y, op, P, kappa)
+    up, dn = _side_states(theta, y, op, gp, tab, bnd, pl, vp, trace, kappa)
     qdot = _wall_heat(theta, v, rho, temp, mu, kc, cp, geo, cyl)
     mleak, hleak = _piston_leak(p, rho, h, mu, geo, cyl, bnd)
     mflow = np.zeros(2)
@@ -313,7 +312,8 @@ def evaluate(t, y, flags, P, dy, aux):
     force = np.zeros(2)
     xs = np.zeros(2)
     vs = np.zeros(2)
-    _valve_flows(theta, y, flags, P, (p, rho, h), up, dn, kappa, xs, vs, mflow, hflow, force)
+    _valve_flows(theta, y, flags, vp, modes, ft, pres, (p, rho, h), up, dn, kappa, xs, vs, mflow,
+                 hflow, force)
     _ideal_valve_flows(flags, mflow, hflow, mleak, hleak, up[2], (m, rho, u, h, p, dp_drho, dp_du),
                        v, vdot, qdot)
     dy[0] = mflow[0] - mflow[1] - mleak
@@ -334,7 +334,7 @@ def event_values(flags, aux, vp, g):
     k; an event fires when one goes from > 0 to <= 0."""
     for k in range(2):
         st = int(flags[k])
-        contact_event_values(st, aux[A_X_S + 2 * k], aux[A_LAM_S + k], vp[k], g, 2 * k)
+        contact_event_values(st, aux[A_X_S + 2 * k], aux[A_LAM_S + k], vp, k, g, 2 * k)
         if st == IDEAL_CLOSED:
             g[2 * k] = aux[A_P] - aux[A_PUP] if k == 0 else aux[A_PDN] - aux[A_P]
         elif st == IDEAL_OPEN:
@@ -353,7 +353,7 @@ def apply_event(side, k, t, y, flags, vp, modes, ev, nev):
         return nev
     os_, od, _op, _oq, _ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
     new, kind, speed = contact_event(side, st, y, os_ if k == 0 else od, int(vp[k, VP_N]),
-                                     modes[k], vp[k])
+                                     modes, vp, k)
     flags[k] = new
     if nev < ev.shape[0]:
         ev[nev, 0] = t
@@ -371,23 +371,28 @@ def apply_event(side, k, t, y, flags, vp, modes, ev, nev):
 def _try_step(t, h, y, flags, P, ks, yt, y1, aux1):
     """The six new stages of a Dormand-Prince step into ks[1..6]; the 5th-order solution
     into y1 (its right-hand side is k7)."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
     for st in range(6):
         D.stage_state(st, h, y, ks, yt, True)
-        evaluate(t + D.TABLEAU_C[st] * h, yt, flags, P, ks[st + 1], aux1)
-    y1[:] = yt
+        evaluate(t + D.TABLEAU_C[st] * h, yt, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft,
+                 pres, trace, ks[st + 1], aux1)
+    for i in range(y.size):
+        y1[i] = yt[i]
 
 
 @njit(cache=True)
 def _locate(j, g_lo, g_hi, t, h, rc, flags, P, yd, yt, aux, gtmp, br):
     """Fraction of the step where event function j crosses zero, and the RHS calls."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
     D.illinois_start(g_lo, g_hi, br)
     n_rhs = 0
     for _it in range(D.ILLINOIS_ITERATIONS):
         s = D.illinois_point(br)
         D.dense(rc, s, yd)
-        evaluate(t + s * h, yd, flags, P, yt, aux)
+        evaluate(t + s * h, yd, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace,
+                 yt, aux)
         n_rhs += 1
-        event_values(flags, aux, P[6], gtmp)
+        event_values(flags, aux, vp, gtmp)
         if D.illinois_update(br, s, gtmp[j]):
             break
     return br[1], n_rhs
@@ -412,13 +417,15 @@ def _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br):
 @njit(cache=True)
 def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd, yt, aux):
     """Samples on the uniform crank-angle grid up to t_stop; returns the next sample index."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
     n_out = samples.shape[0]
     while next_out < n_out:
         t_out = t0 + period * next_out / n_out
         if t_out > t_stop:
             break
         D.dense(rc, (t_out - t) / h, yd)
-        evaluate(t_out, yd, flags, P, yt, aux)
+        evaluate(t_out, yd, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt,
+                 aux)
         samples[next_out, 0] = t_out
         samples[next_out, 1:1 + N_AUX] = aux
         samples[next_out, S_STATES] = flags[0] * STATE_CODE + flags[1]
@@ -434,10 +441,24 @@ def _release_pulled(t, y, flags, P, ev, nev, k1, aux, g0):
     for k in range(2):
         st = int(flags[k])
         if (st == SEAT or st == STOP) and g0[2 * k + AT_SEAT] <= 0.0:
-            nev = apply_event(AT_SEAT, k, t, y, flags, P[6], P[7], ev, nev)
-            evaluate(t, y, flags, P, k1, aux)
-            event_values(flags, aux, P[6], g0)
-            D.wait_after_switch(g0)
+            nev = _switch(AT_SEAT, k, t, y, flags, P, ev, nev, k1, aux, g0)
+    return nev
+
+
+@njit(cache=True)
+def _restart(t, y, flags, P, k1, aux, g0):
+    """Right-hand side and event functions at the start or after an event."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
+    evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, k1, aux)
+    event_values(flags, aux, vp, g0)
+
+
+@njit(cache=True)
+def _switch(side, k, t, y, flags, P, ev, nev, k1, aux, g0):
+    """Apply an event of valve k at (t, y) and restart; returns the new event count."""
+    nev = apply_event(side, k, t, y, flags, P[6], P[7], ev, nev)
+    _restart(t, y, flags, P, k1, aux, g0)
+    D.wait_after_switch(g0)
     return nev
 
 
@@ -456,8 +477,7 @@ def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
     ev = np.zeros((EVENT_LOG_ROWS, 4))
     nev, n_rhs, n_steps, n_reject, next_out = 0, 1, 0, 0, 0
     t = t0
-    evaluate(t, y, flags, P, ks[0], aux)
-    event_values(flags, aux, P[6], g0)
+    _restart(t, y, flags, P, ks[0], aux, g0)
     nev = _release_pulled(t, y, flags, P, ev, nev, ks[0], aux, g0)
     h = hmax * 0.1
     while t < t_end - 1e-15 * period and n_steps <= MAX_STEPS:
@@ -486,11 +506,8 @@ def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
             continue
         t = t_stop
         D.dense(rc, s_ev, y)
-        nev = apply_event(i_ev % 2, i_ev // 2, t, y, flags, P[6], P[7], ev, nev)
-        evaluate(t, y, flags, P, ks[0], aux)
+        nev = _switch(i_ev % 2, i_ev // 2, t, y, flags, P, ev, nev, ks[0], aux, g0)
         n_rhs += 1
-        event_values(flags, aux, P[6], g0)
-        D.wait_after_switch(g0)
         h = max(h * s_ev, 1e-9 * period)
     counters = np.array([n_steps, n_rhs, n_reject, nev, next_out,
                         1.0 if t >= t_end - 1e-12 * period else 0.0])

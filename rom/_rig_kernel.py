@@ -3,7 +3,9 @@
 Nothing here is public; :mod:`rom.rig` lays out the arrays. The valve (modal dynamics with
 the point mass at the port, the orifice, the contact rules of INTERFACES.md "Contact") is
 :mod:`rom._dynamics`, shared with the cycle; the Dormand-Prince step is :mod:`rom._dopri`.
-The kernel's arrays travel as one tuple ``P = (g, disc, trace, vp, modes, ft)``.
+The kernel's arrays travel between the step functions as one tuple
+``P = (g, disc, trace, vp, modes, ft)``; the valve arrays (and the disc and trace tables)
+have a leading index of length one, the layout of the cycle's two valves (:mod:`rom._dynamics`).
 
 State ``y``: manifold gas mass and internal energy, the valve's modal coordinates and
 velocities, then two quadratures (mass through the disc, mass through the valve).
@@ -56,9 +58,9 @@ def disc_area(t, g, disc):
     """Effective open area of the rotating disc at time t (periodic table or constant)."""
     period = g[G_PERIOD]
     if period <= 0.0:
-        return disc[0, 1]
+        return disc[0, 0, 1]
     tm = t - period * math.floor(t / period)
-    return max(hermite(tm, disc, int(g[G_NDISC]), 1), 0.0)
+    return max(hermite(tm, disc, 0, int(g[G_NDISC]), 1), 0.0)
 
 
 @njit(cache=True)
@@ -84,12 +86,12 @@ def _quasi_static_pressure(a_disc, a_valve, g):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _manifold_state(t, y, g, trace, a_disc, a_valve):
     """Manifold pressure and temperature: prescribed, quasi-static, isothermal or adiabatic."""
     r, ts, vol = g[G_R], g[G_TSUP], g[G_V]
     if g[G_PRESCRIBED] > 0:
-        return g[G_PATM] + hermite(t, trace, int(g[G_NTRACE]), 1), ts
+        return g[G_PATM] + hermite(t, trace, 0, int(g[G_NTRACE]), 1), ts
     if vol <= 0.0:
         return _quasi_static_pressure(a_disc, a_valve, g), ts  # isenthalpic ideal gas
     if g[G_ISOTHERMAL] > 0:
@@ -99,17 +101,18 @@ def _manifold_state(t, y, g, trace, a_disc, a_valve):
 
 
 @njit(cache=True)
-def evaluate(t, y, flag, P, dy, aux):
-    """Right-hand side dy/dt and the auxiliary values at (t, y)."""
-    g, disc, trace, vp, modes, ft = P
-    n = int(vp[VP_N])
+def evaluate(t, y, flag, g, disc, trace, vp, modes, ft, dy, aux):
+    """Right-hand side dy/dt and the auxiliary values at (t, y); the arrays are those of
+    ``P`` (passed one by one: unpacking the tuple in here costs reference counting per call).
+    """
+    n = int(vp[0, VP_N])
     r, kappa = g[G_R], g[G_KAPPA]
     cp = g[G_CV] + r
     ps, ts, pa, ta = g[G_PSUP], g[G_TSUP], g[G_PATM], g[G_TATM]
     for i in range(y.size):
         dy[i] = 0.0
-    x, xd = modal_lift(y, Y_VALVE, n, modes)
-    a_valve, a_force = flow_areas(x, ft, vp)
+    x, xd = modal_lift(y, Y_VALVE, n, modes, 0)
+    a_valve, a_force = flow_areas(x, ft, vp, 0)
     a_disc = disc_area(t, g, disc)
     p, temp = _manifold_state(t, y, g, trace, a_disc, a_valve)
     rho = p / (r * temp)
@@ -125,7 +128,8 @@ def evaluate(t, y, flag, P, dy, aux):
     dy[Y_VALVE + 1 + 2 * n] = m_valve
     dp0 = p - pa
     force = dp0 * a_force
-    lam = modal_rhs(y, Y_VALVE, n, modes, vp, flag, force, film_force(flag, x, xd, vp), dy)
+    lam = modal_rhs(y, Y_VALVE, n, modes, vp, 0, flag, force, film_force(flag, x, xd, vp, 0),
+                    dy)
     aux[A_P] = p
     aux[A_T] = temp
     aux[A_X] = x
@@ -141,14 +145,14 @@ def evaluate(t, y, flag, P, dy, aux):
 @njit(cache=True)
 def event_values(flag, aux, vp, gv):
     """Event functions; an event fires when one goes from > 0 to <= 0."""
-    contact_event_values(flag, aux[A_X], aux[A_LAM], vp, gv, 0)
+    contact_event_values(flag, aux[A_X], aux[A_LAM], vp, 0, gv, 0)
 
 
 @njit(cache=True)
 def apply_event(side, t, y, flag, vp, modes, ev, nev):
     """Impact (or rest) at the seat or the stop, or release; logs (time, EventKind, speed)
     in ev[nev]; returns the new state."""
-    new, kind, speed = contact_event(side, flag, y, Y_VALVE, int(vp[VP_N]), modes, vp)
+    new, kind, speed = contact_event(side, flag, y, Y_VALVE, int(vp[0, VP_N]), modes, vp, 0)
     if nev < ev.shape[0]:
         ev[nev, 0] = t
         ev[nev, 1] = kind
@@ -160,21 +164,25 @@ def apply_event(side, t, y, flag, vp, modes, ev, nev):
 def _try_step(t, h, y, flag, P, ks, yt, y1, aux1):
     """The six new stages of a Dormand-Prince step into ks[1..6]; the 5th-order solution
     into y1 (its right-hand side is k7)."""
+    g, disc, trace, vp, modes, ft = P
     for st in range(6):
         D.stage_state(st, h, y, ks, yt, False)
-        evaluate(t + D.TABLEAU_C[st] * h, yt, flag, P, ks[st + 1], aux1)
-    y1[:] = yt
+        evaluate(t + D.TABLEAU_C[st] * h, yt, flag, g, disc, trace, vp, modes, ft, ks[st + 1],
+                 aux1)
+    for i in range(y.size):
+        y1[i] = yt[i]
 
 
 @njit(cache=True)
 def _locate(j, g_lo, g_hi, t, h, rc, flag, P, yd, yt, aux, gtmp, br):
     """Fraction s of the step where event j crosses zero (Illinois regula falsi)."""
+    g, disc, trace, vp, modes, ft = P
     D.illinois_start(g_lo, g_hi, br)
     for _it in range(D.ILLINOIS_ITERATIONS):
         s = D.illinois_point(br)
         D.dense(rc, s, yd)
-        evaluate(t + s * h, yd, flag, P, yt, aux)
-        event_values(flag, aux, P[3], gtmp)
+        evaluate(t + s * h, yd, flag, g, disc, trace, vp, modes, ft, yt, aux)
+        event_values(flag, aux, vp, gtmp)
         if D.illinois_update(br, s, gtmp[j]):
             break
     return br[1]
@@ -205,13 +213,14 @@ def _store(samples, i, t, flag, aux, y):
 @njit(cache=True)
 def _write_samples(samples, next_out, t_end, t, h, t_stop, rc, flag, P, yd, yt, aux):
     """Samples at t_end i / (n_out - 1) up to t_stop; returns the next sample index."""
+    g, disc, trace, vp, modes, ft = P
     n_out = samples.shape[0]
     while next_out < n_out:
         t_out = t_end * next_out / (n_out - 1)
         if t_out > t_stop:
             break
         D.dense(rc, (t_out - t) / h, yd)
-        evaluate(t_out, yd, flag, P, yt, aux)
+        evaluate(t_out, yd, flag, g, disc, trace, vp, modes, ft, yt, aux)
         _store(samples, next_out, t_out, flag, aux, yd)
         next_out += 1
     return next_out
@@ -221,10 +230,17 @@ def _write_samples(samples, next_out, t_end, t, h, t_stop, rc, flag, P, yd, yt, 
 def _switch(side, t, y, flag, P, ev, nev, k1, aux, g0):
     """Apply an event at (t, y) and restart the event functions; returns the new state."""
     flag = apply_event(side, t, y, flag, P[3], P[4], ev, nev)
-    evaluate(t, y, flag, P, k1, aux)
-    event_values(flag, aux, P[3], g0)
+    _restart(t, y, flag, P, k1, aux, g0)
     D.wait_after_switch(g0)
     return flag
+
+
+@njit(cache=True)
+def _restart(t, y, flag, P, k1, aux, g0):
+    """Right-hand side and event functions at the start or after an event."""
+    g, disc, trace, vp, modes, ft = P
+    evaluate(t, y, flag, g, disc, trace, vp, modes, ft, k1, aux)
+    event_values(flag, aux, vp, g0)
 
 
 @njit(cache=True)
@@ -240,8 +256,7 @@ def integrate(t_end, y0, flag0, P, atol, rtol, hmax, n_out):
     ev = np.zeros((EVENT_LOG_ROWS, 3))
     nev, n_steps, n_reject, next_out = 0, 0, 0, 0
     t = 0.0
-    evaluate(t, y, flag, P, ks[0], aux)
-    event_values(flag, aux, P[3], g0)
+    _restart(t, y, flag, P, ks[0], aux, g0)
     if flag != FREE and g0[AT_SEAT] <= 0.0:  # loaded off its contact from the start: release
         flag = _switch(AT_SEAT, t, y, flag, P, ev, nev, ks[0], aux, g0)
         nev += 1
@@ -274,7 +289,7 @@ def integrate(t_end, y0, flag0, P, atol, rtol, hmax, n_out):
         nev += 1
         h = max(h * s_ev, 1e-9 * hmax)
     if next_out == n_out - 1 and t >= t_end * (1 - 1e-12):  # the end point, lost to rounding
-        evaluate(t, y, flag, P, yt, aux)
+        _restart(t, y, flag, P, yt, aux, gtmp)
         _store(samples, next_out, t_end, flag, aux, y)
         next_out += 1
     counters = np.array([n_steps, n_reject, nev, next_out, 1.0 if next_out >= n_out else 0.0])

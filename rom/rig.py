@@ -302,8 +302,8 @@ def simulate_rig(inputs: RigInputs) -> RigResult:
     t0 = time.perf_counter()
     samples, impacts, counters = K.integrate(
         float(inputs.duration_s), y0, float(flag),
-        (g, disc, trace, vp, np.ascontiguousarray(modes),
-         np.ascontiguousarray(v.flow.hermite_table[:, :5])),
+        (g, disc[None], trace[None], vp[None], np.ascontiguousarray(modes)[None],
+         np.ascontiguousarray(v.flow.hermite_table[:, :5])[None]),
         atol, float(inputs.relative_tolerance), _max_step(inputs), n_out)
     wall = time.perf_counter() - t0
     if counters[4] < 1:

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from rom import _kernels as K
-from rom._dynamics import N_VP_HEAD
+from rom._dynamics import N_VP_HEAD, SEAT_EVENTS, STOP_EVENTS
 from rom.errors import ConvergenceError, ModelError
 from rom.events import ValveEvents, entitlement_lifts, valve_events
 from rom.kinematics import Kinematics
@@ -102,6 +102,39 @@ class ValveSummary:
 
 
 @dataclass(frozen=True)
+class CycleFigures:
+    """Performance figures and balances of a converged revolution (SI; the keys and order of
+    ``reedsim cycle --json``)."""
+
+    eer_btu_per_wh: float
+    cop: float
+    cooling_capacity_w: float
+    mass_flow_kg_s: float
+    indicated_power_w: float
+    shaft_power_w: float
+    electrical_power_w: float
+    volumetric_efficiency: float
+    isentropic_efficiency: float
+    indicated_isentropic_efficiency: float
+    suction_pressure_pa: float
+    discharge_pressure_pa: float
+    cylinder_inlet_temperature_k: float
+    max_cylinder_temperature_k: float
+    wall_heat_w: float
+    piston_leakage_kg_s: float
+    mass_balance_error: float
+    energy_balance_error: float
+    indicated_work_quadrature_error: float
+    suction_valve_loss_w: float
+    discharge_valve_loss_w: float
+    integration_wall_time_s: float
+
+    def to_dict(self) -> dict:
+        """The figures as the JSON dict (field order)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
 class CycleResult:
     """A converged revolution: traces, performance, valve summaries and balances."""
 
@@ -119,7 +152,7 @@ class CycleResult:
     valve_states: np.ndarray = field(repr=False)
     suction_modal_coordinates: np.ndarray = field(repr=False)     # (n, N) [m kg^1/2]
     discharge_modal_coordinates: np.ndarray = field(repr=False)
-    figures: dict
+    performance: CycleFigures
     suction: ValveSummary
     discharge: ValveSummary
     suction_events: ValveEvents = field(repr=False)
@@ -132,11 +165,17 @@ class CycleResult:
 
     @property
     def eer_btu_per_wh(self) -> float:
-        return self.figures["eer_btu_per_wh"]
+        return self.performance.eer_btu_per_wh
+
+    @property
+    def figures(self) -> dict:
+        """The performance figures as a dict (a copy): the old name, kept for one release;
+        use ``performance`` (typed fields) instead."""
+        return self.performance.to_dict()
 
     def summary(self) -> dict:
         """Flat JSON-able summary (the keys of ``reedsim cycle --json``)."""
-        out = dict(self.figures)
+        out = self.performance.to_dict()
         out["cycles_to_converge"] = self.cycles_to_converge
         out["periodic_tolerance"] = self.inputs.solver.periodic_tolerance
         for name in ("suction", "discharge"):
@@ -384,14 +423,45 @@ def _cyclic_loss(p, p_ref, volume, sign):
 
 
 def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wall):
-    os_, od, op, oq, ny = (int(a) for a in K.layout(arr.ns, arr.nd))
-    f = inp.speed_hz
+    os_, od, _op, oq, _ny = (int(a) for a in K.layout(arr.ns, arr.nd))
     s = samples
-    theta = np.degrees(s[:, 0] * 2 * np.pi * f)
+    theta = np.degrees(s[:, 0] * 2 * np.pi * inp.speed_hz)
     p = s[:, 1 + K.A_P]
     volume = inp.kinematics.volume_m3(np.radians(theta))
-    q = y_end[oq:]
+    p_up, p_dn = _side_pressures(inp, arr, s, theta)
+    performance = _figures(inp, s, y_end[oq:], y_end[1] - s[0, K.N_SAMPLE + 1], p, volume,
+                           p_up, p_dn, wall)
+    states = s[:, K.S_STATES]
+    flags_s = (states // K.STATE_CODE).astype(int)
+    flags_d = (states % K.STATE_CODE).astype(int)
+    xs, xd = s[:, 1 + K.A_X_S], s[:, 1 + K.A_X_D]
+    ev_s = valve_events(xs, held=flags_s == K.SEAT)
+    ev_d = valve_events(xd, held=flags_d == K.SEAT)
+    suction, discharge = (
+        _valve_summary(inp, k, v, ev, fl, loss, impacts, s, y_end[oq:], os_ if k == 0 else od)
+        for k, (v, ev, fl, loss) in enumerate((
+            (inp.suction, ev_s, flags_s, performance.suction_valve_loss_w),
+            (inp.discharge, ev_d, flags_d, performance.discharge_valve_loss_w))))
+    counters_d = {"steps": int(counters[0]), "rhs_evaluations": int(counters[1]),
+                  "rejected_steps": int(counters[2]), "events": int(counters[3]),
+                  "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD])}
+    return CycleResult(
+        inputs=inp, theta_deg=theta, volume_m3=volume, pressure_pa=p,
+        temperature_k=s[:, 1 + K.A_T], suction_lift_m=xs, discharge_lift_m=xd,
+        suction_mass_flow_kg_s=s[:, 1 + K.A_MDOT_S], discharge_mass_flow_kg_s=s[:, 1 + K.A_MDOT_D],
+        suction_side_pressure_pa=p_up, discharge_side_pressure_pa=p_dn,
+        valve_states=np.column_stack([flags_s, flags_d]),
+        suction_modal_coordinates=_modal_history(s, os_, arr.ns),
+        discharge_modal_coordinates=_modal_history(s, od, arr.nd), performance=performance,
+        suction=suction, discharge=discharge, suction_events=ev_s, discharge_events=ev_d,
+        cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
+        impacts=impacts, counters=counters_d)
+
+
+def _side_pressures(inp, arr, s, theta):
+    """Pressure beyond each valve at the samples: plenum, measured trace or the rating."""
     rating = inp.gas.rating
+    p = s[:, 1 + K.A_P]
     p_up = s[:, 1 + K.A_PUP] if inp.suction_plenum is not None else None
     p_dn = s[:, 1 + K.A_PDN] if inp.discharge_plenum is not None else None
     if p_up is None:
@@ -402,7 +472,13 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         p_dn = np.full_like(p, rating.discharge_pressure_pa)
         if inp.discharge_pressure_trace is not None:
             p_dn = np.interp(theta, np.arange(720) * 0.5, arr.trace[1], period=360)
+    return p_up, p_dn
 
+
+def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
+    """Performance and balances from the quadratures q of the revolution (du: change of U)."""
+    f = inp.speed_hz
+    rating = inp.gas.rating
     if inp.discharge_plenum is not None:
         m_cycle = q[K.Q_MLINE_D]
     else:
@@ -416,78 +492,48 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
     dh_s = rating.isentropic_discharge_enthalpy_j_kg - rating.suction_enthalpy_j_kg
     m_in = q[K.Q_MS_FWD] - q[K.Q_MS_BACK]
     m_out = q[K.Q_MD_FWD] - q[K.Q_MD_BACK] + q[K.Q_MLEAK]
-    mass_err = abs(m_in - m_out) / max(abs(m_in), 1e-300)
-    du = y_end[1] - samples[0, K.N_SAMPLE + 1]  # change of U over the revolution
     energy_in = q[K.Q_WORK] + q[K.Q_HEAT] + q[K.Q_HS]
     energy_out = q[K.Q_HD] + q[K.Q_HLEAK] + du
-    energy_err = abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300)
     work_trapz = -float(np.sum(0.5 * (p + np.roll(p, -1)) * np.diff(np.append(volume, volume[0]))))
-    loss_s = f * _cyclic_loss(p, p_up.mean(), volume, +1)
-    loss_d = f * _cyclic_loss(p, p_dn.mean(), volume, -1)
-    figures = {
-        "eer_btu_per_wh": BTU_PER_WH * cop,
-        "cop": cop,
-        "cooling_capacity_w": capacity,
-        "mass_flow_kg_s": mdot,
-        "indicated_power_w": w_ind,
-        "shaft_power_w": shaft,
-        "electrical_power_w": electric,
-        "volumetric_efficiency": mdot / (rating.suction_density_kg_m3
-                                         * inp.kinematics.swept_volume_m3 * f),
-        "isentropic_efficiency": mdot * dh_s / shaft if shaft > 0 else float("nan"),
-        "indicated_isentropic_efficiency": mdot * dh_s / w_ind if w_ind > 0 else float("nan"),
-        "suction_pressure_pa": rating.suction_pressure_pa,
-        "discharge_pressure_pa": rating.discharge_pressure_pa,
-        "cylinder_inlet_temperature_k": rating.inlet_temperature_k,
-        "max_cylinder_temperature_k": float(s[:, 1 + K.A_T].max()),
-        "wall_heat_w": q[K.Q_HEAT] * f,
-        "piston_leakage_kg_s": q[K.Q_MLEAK] * f,
-        "mass_balance_error": mass_err,
-        "energy_balance_error": energy_err,
-        "indicated_work_quadrature_error": abs(work_trapz - q[K.Q_WORK]) / abs(q[K.Q_WORK]),
-        "suction_valve_loss_w": loss_s,
-        "discharge_valve_loss_w": loss_d,
-        "integration_wall_time_s": wall,
-    }
-    states = s[:, K.N_AUX + 1]
-    flags_s, flags_d = (states // 10).astype(int), (states % 10).astype(int)
-    xs, xd = s[:, 1 + K.A_X_S], s[:, 1 + K.A_X_D]
-    ev_s = valve_events(xs, held=flags_s == K.SEAT)
-    ev_d = valve_events(xd, held=flags_d == K.SEAT)
-    summaries = []
-    for k, (v, ev, fl, loss) in enumerate(((inp.suction, ev_s, flags_s, loss_s),
-                                           (inp.discharge, ev_d, flags_d, loss_d))):
-        mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
-        seat = mine[np.isin(mine[:, 2], (1, 3)), 3] if mine.size else np.zeros(0)
-        stop = mine[np.isin(mine[:, 2], (2, 4)), 3] if mine.size else np.zeros(0)
-        qhist = _modal_history(s, os_ if k == 0 else od, len(v.modes))
-        peak_stress, margin = _peak_stress(v, qhist)
-        back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
-        fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
-        summaries.append(ValveSummary(
-            openings_per_cycle=ev.openings_per_cycle, flutter_oscillations=ev.flutter_oscillations,
-            open_angle_deg=ev.open_angle_deg, close_angle_deg=ev.close_angle_deg,
-            peak_angle_deg=ev.peak_angle_deg, peak_lift_m=ev.peak_lift_m,
-            seat_impact_velocity_m_s=float(seat.max()) if seat.size else 0.0,
-            stop_impact_velocity_m_s=(float(stop.max()) if stop.size else 0.0)
-            if v.stop_lift_m is not None else None,
-            time_on_stop_deg=float(np.sum(fl == K.STOP) * 360.0 / fl.size),
-            valve_loss_w=loss, backflow_kg=float(back), forward_mass_kg=float(fwd),
-            peak_bending_stress_pa=peak_stress, fatigue_margin=margin, note=ev.reason))
-    counters_d = {"steps": int(counters[0]), "rhs_evaluations": int(counters[1]),
-                  "rejected_steps": int(counters[2]), "events": int(counters[3]),
-                  "discharge_back_enthalpy_j_kg": float(arr.bnd[K.B_HD])}
-    return CycleResult(
-        inputs=inp, theta_deg=theta, volume_m3=volume, pressure_pa=p,
-        temperature_k=s[:, 1 + K.A_T], suction_lift_m=xs, discharge_lift_m=xd,
-        suction_mass_flow_kg_s=s[:, 1 + K.A_MDOT_S], discharge_mass_flow_kg_s=s[:, 1 + K.A_MDOT_D],
-        suction_side_pressure_pa=p_up, discharge_side_pressure_pa=p_dn,
-        valve_states=np.column_stack([flags_s, flags_d]),
-        suction_modal_coordinates=_modal_history(s, os_, arr.ns),
-        discharge_modal_coordinates=_modal_history(s, od, arr.nd), figures=figures,
-        suction=summaries[0], discharge=summaries[1], suction_events=ev_s, discharge_events=ev_d,
-        cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
-        impacts=impacts, counters=counters_d)
+    return CycleFigures(
+        eer_btu_per_wh=BTU_PER_WH * cop, cop=cop, cooling_capacity_w=capacity,
+        mass_flow_kg_s=mdot, indicated_power_w=w_ind, shaft_power_w=shaft,
+        electrical_power_w=electric,
+        volumetric_efficiency=mdot / (rating.suction_density_kg_m3
+                                      * inp.kinematics.swept_volume_m3 * f),
+        isentropic_efficiency=mdot * dh_s / shaft if shaft > 0 else float("nan"),
+        indicated_isentropic_efficiency=mdot * dh_s / w_ind if w_ind > 0 else float("nan"),
+        suction_pressure_pa=rating.suction_pressure_pa,
+        discharge_pressure_pa=rating.discharge_pressure_pa,
+        cylinder_inlet_temperature_k=rating.inlet_temperature_k,
+        max_cylinder_temperature_k=float(s[:, 1 + K.A_T].max()),
+        wall_heat_w=q[K.Q_HEAT] * f, piston_leakage_kg_s=q[K.Q_MLEAK] * f,
+        mass_balance_error=abs(m_in - m_out) / max(abs(m_in), 1e-300),
+        energy_balance_error=abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300),
+        indicated_work_quadrature_error=abs(work_trapz - q[K.Q_WORK]) / abs(q[K.Q_WORK]),
+        suction_valve_loss_w=f * _cyclic_loss(p, p_up.mean(), volume, +1),
+        discharge_valve_loss_w=f * _cyclic_loss(p, p_dn.mean(), volume, -1),
+        integration_wall_time_s=wall)
+
+
+def _valve_summary(inp, k, v, ev, fl, loss, impacts, s, q, offset) -> ValveSummary:
+    """Per-valve figures: events, impact speeds from the event log, stress, flows."""
+    mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
+    seat = mine[np.isin(mine[:, 2], SEAT_EVENTS), 3] if mine.size else np.zeros(0)
+    stop = mine[np.isin(mine[:, 2], STOP_EVENTS), 3] if mine.size else np.zeros(0)
+    peak_stress, margin = _peak_stress(v, _modal_history(s, offset, len(v.modes)))
+    back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
+    fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
+    return ValveSummary(
+        openings_per_cycle=ev.openings_per_cycle, flutter_oscillations=ev.flutter_oscillations,
+        open_angle_deg=ev.open_angle_deg, close_angle_deg=ev.close_angle_deg,
+        peak_angle_deg=ev.peak_angle_deg, peak_lift_m=ev.peak_lift_m,
+        seat_impact_velocity_m_s=float(seat.max()) if seat.size else 0.0,
+        stop_impact_velocity_m_s=(float(stop.max()) if stop.size else 0.0)
+        if v.stop_lift_m is not None else None,
+        time_on_stop_deg=float(np.sum(fl == K.STOP) * 360.0 / fl.size),
+        valve_loss_w=loss, backflow_kg=float(back), forward_mass_kg=float(fwd),
+        peak_bending_stress_pa=peak_stress, fatigue_margin=margin, note=ev.reason)
 
 
 def _modal_history(samples, offset, n):
@@ -543,7 +589,7 @@ def entitlement(base: CycleResult) -> Entitlement:
             d = result.eer_btu_per_wh - base.eer_btu_per_wh
             values[f"{name}_{kind}"] = {
                 "delta_eer_btu_per_wh": d, "delta_eer_percent": 100 * d / base.eer_btu_per_wh,
-                "mass_flow_kg_s": result.figures["mass_flow_kg_s"],
+                "mass_flow_kg_s": result.performance.mass_flow_kg_s,
                 "eer_btu_per_wh": result.eer_btu_per_wh, "reason": None,
                 "cycles_to_converge": result.cycles_to_converge}
     return Entitlement(values)
@@ -553,7 +599,8 @@ def revolution(inputs: CycleInputs, state: np.ndarray, flags, *, t0: float = 0.0
     """Integrate one revolution from a given kernel state (for tests and tools).
 
     Returns ``(state, flags, samples, impacts)``; ``impacts`` rows are (time, valve 0/1,
-    kind, speed) with kind 1 seat, 2 stop, 3 rest on seat, 4 rest on stop, 5/6 release.
+    kind, speed) with kind a :class:`rom._dynamics.EventKind` (1 seat, 2 stop, 3 rest on seat,
+    4 rest on stop, 5/6 release).
     """
     arr = _arrays(inputs)
     flags = np.array(flags, dtype=np.float64)

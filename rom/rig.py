@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from rom import _rig_kernel as K
-from rom._dynamics import N_VP, N_VP_HEAD, VP_MADD
+from rom._dynamics import N_VP, N_VP_HEAD, SEAT_EVENTS, STOP_EVENTS, VP_MADD
 from rom.errors import ModelError
 from rom.events import PROMINENCE_FRACTION, prominences
 from rom.flow import pchip_slopes
@@ -201,6 +201,33 @@ class RigInputs:
 
 
 @dataclass(frozen=True)
+class RigFigures:
+    """Summary figures of a rig run (SI; the keys and order of ``reedsim rig simulate --json``).
+    ``mass_balance_error`` is None (and left out of the dict) without a manifold volume or
+    with a prescribed pressure."""
+
+    peak_lift_m: float
+    max_differential_pressure_pa: float
+    mean_differential_pressure_pa: float
+    time_on_stop_fraction: float
+    time_on_seat_fraction: float
+    seat_impacts: int
+    stop_impacts: int
+    natural_frequency_hz: float
+    steps: int
+    rejected_steps: int
+    integration_wall_time_s: float
+    mass_balance_error: float | None = None
+
+    def to_dict(self) -> dict:
+        """The figures as the JSON dict (field order; no mass_balance_error when None)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        if self.mass_balance_error is None:
+            del out["mass_balance_error"]
+        return out
+
+
+@dataclass(frozen=True)
 class RigResult:
     """Sampled traces of one rig run (uniform in time) and summary figures."""
 
@@ -214,11 +241,17 @@ class RigResult:
     disc_mass_flow_kg_s: np.ndarray = field(repr=False)
     valve_mass_flow_kg_s: np.ndarray = field(repr=False)
     valve_state: np.ndarray = field(repr=False)        # 0 free, 1 on the seat, 2 on the stop
-    impacts: np.ndarray = field(repr=False)            # (time, kind, speed); see _rig_kernel
-    figures: dict = field(default_factory=dict)
+    impacts: np.ndarray = field(repr=False)            # (time, EventKind, speed)
+    performance: RigFigures | None = None
+
+    @property
+    def figures(self) -> dict:
+        """The summary figures as a dict (a copy): the old name, kept for one release; use
+        ``performance`` (typed fields) instead."""
+        return self.performance.to_dict() if self.performance is not None else {}
 
     def summary(self) -> dict:
-        return dict(self.figures)
+        return self.figures
 
 
 def _tables(inp: RigInputs):
@@ -318,28 +351,29 @@ def _result(inp, s, impacts, counters, wall, n):
     y = s[:, 2 + K.N_AUX:]
     t = s[:, 0]
     m_disc, m_valve = y[:, 2 + 2 * n], y[:, 3 + 2 * n]
-    figures = {
-        "peak_lift_m": float(s[:, a + K.A_X].max()),
-        "max_differential_pressure_pa": float(s[:, a + K.A_DP].max()),
-        "mean_differential_pressure_pa": float(s[:, a + K.A_DP].mean()),
-        "time_on_stop_fraction": float(np.mean(s[:, 1] == K.STOP)),
-        "time_on_seat_fraction": float(np.mean(s[:, 1] == K.SEAT)),
-        "seat_impacts": int(np.sum(np.isin(impacts[:, 1], (1, 3)))) if impacts.size else 0,
-        "stop_impacts": int(np.sum(np.isin(impacts[:, 1], (2, 4)))) if impacts.size else 0,
-        "natural_frequency_hz": inp.valve.modes[0].frequency_hz,
-        "steps": int(counters[0]), "rejected_steps": int(counters[1]),
-        "integration_wall_time_s": wall,
-    }
+    mass_balance = None
     if inp.manifold_volume_m3 > 0 and inp.pressure_trace is None:
         dm = y[-1, 0] - y[0, 0]
         through = m_disc[-1] - m_valve[-1]
-        figures["mass_balance_error"] = float(abs(dm - through) / max(abs(m_disc[-1]), 1e-300))
+        mass_balance = float(abs(dm - through) / max(abs(m_disc[-1]), 1e-300))
+    kinds = impacts[:, 1] if impacts.size else np.zeros(0)
+    performance = RigFigures(
+        peak_lift_m=float(s[:, a + K.A_X].max()),
+        max_differential_pressure_pa=float(s[:, a + K.A_DP].max()),
+        mean_differential_pressure_pa=float(s[:, a + K.A_DP].mean()),
+        time_on_stop_fraction=float(np.mean(s[:, 1] == K.STOP)),
+        time_on_seat_fraction=float(np.mean(s[:, 1] == K.SEAT)),
+        seat_impacts=int(np.sum(np.isin(kinds, SEAT_EVENTS))),
+        stop_impacts=int(np.sum(np.isin(kinds, STOP_EVENTS))),
+        natural_frequency_hz=inp.valve.modes[0].frequency_hz,
+        steps=int(counters[0]), rejected_steps=int(counters[1]),
+        integration_wall_time_s=wall, mass_balance_error=mass_balance)
     return RigResult(
         inputs=inp, time_s=t, differential_pressure_pa=s[:, a + K.A_DP],
         lift_m=s[:, a + K.A_X], velocity_m_s=s[:, a + K.A_XD],
         manifold_temperature_k=s[:, a + K.A_T], disc_area_m2=s[:, a + K.A_ADISC],
         disc_mass_flow_kg_s=s[:, a + K.A_MDISC], valve_mass_flow_kg_s=s[:, a + K.A_MVALVE],
-        valve_state=s[:, 1].astype(int), impacts=impacts, figures=figures)
+        valve_state=s[:, 1].astype(int), impacts=impacts, performance=performance)
 
 
 # ---------------------------------------------------------------------------------------

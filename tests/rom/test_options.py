@@ -73,3 +73,18 @@ def test_two_mode_reed_runs_and_balances(default_inputs):
     assert r.figures["mass_balance_error"] < 1e-3
     assert r.figures["energy_balance_error"] < 5e-3
     assert r.suction.peak_lift_m > 0
+
+
+def test_typed_figures_are_the_json_figures(default_result):
+    """CycleResult.performance holds the figures as typed fields; to_dict() and the kept
+    ``figures`` alias give the same dict, in the JSON key order, as summary()."""
+    from dataclasses import FrozenInstanceError
+
+    perf = default_result.performance
+    d = perf.to_dict()
+    assert d == default_result.figures
+    assert list(d) == list(default_result.summary())[:len(d)]
+    assert d["eer_btu_per_wh"] == perf.eer_btu_per_wh == default_result.eer_btu_per_wh
+    assert perf.cop > 0 and perf.mass_flow_kg_s > 0
+    with pytest.raises(FrozenInstanceError):
+        perf.cop = 0.0

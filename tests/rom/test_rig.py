@@ -87,6 +87,10 @@ def test_orifices_in_series_steady_state(suction, volume, model):
     assert res.manifold_temperature_k[-1] == pytest.approx(t0, rel=1e-6)
     if volume > 0:
         assert res.figures["mass_balance_error"] < 1e-9
+    # typed figures: the dict (JSON) leaves out the mass balance when there is no volume
+    assert res.figures == res.performance.to_dict()
+    assert ("mass_balance_error" in res.figures) == (volume > 0)
+    assert res.performance.steps == res.figures["steps"] > 0
 
 
 def test_first_seat_arrival_and_rebound(suction):

@@ -1,6 +1,6 @@
 """The compiled (numba) valve core shared by the cycle and the rig kernels.
 
-One reed valve is a set of modes referred to the port (INTERFACES.md "Valve model") that
+One reed valve is a set of modes referred to the port (docs/interfaces.md "Valve model") that
 sits over an orifice. This module holds everything both kernels do with it:
 
 * the valve vector layout (``VP_*``; its head is :meth:`rom.valve.ValveModel.kernel_parameters`);
@@ -10,7 +10,7 @@ sits over an orifice. This module holds everything both kernels do with it:
   (:func:`nozzle`, :func:`orifice_flux`);
 * the modal equations with preload, squeeze-film oil force, an optional point mass at the port
   and the contact multiplier ``lambda`` (:func:`modal_rhs`);
-* contact (INTERFACES.md "Contact"): the event functions of the seat and the stop
+* contact (docs/interfaces.md "Contact"): the event functions of the seat and the stop
   (:func:`contact_event_values`) and the impact / rest / release rule (:func:`contact_event`).
 
 A valve's modal coordinates sit in the state vector ``y`` at ``o .. o + n - 1`` and its modal

@@ -437,7 +437,7 @@ def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd
 @njit(cache=True)
 def _release_pulled(t, y, flags, P, ev, nev, k1, aux, g0):
     """A valve held on its seat or stop but already pulled off it (multiplier <= 0) is
-    released before the first step (the rig's rule, INTERFACES.md "Contact")."""
+    released before the first step (the rig's rule, docs/interfaces.md "Contact")."""
     for k in range(2):
         st = int(flags[k])
         if (st == SEAT or st == STOP) and g0[2 * k + AT_SEAT] <= 0.0:

@@ -1,7 +1,7 @@
 """Compiled (numba) kernel of the pressure-pulse rig: network right-hand side, contact, DOPRI5.
 
 Nothing here is public; :mod:`rom.rig` lays out the arrays. The valve (modal dynamics with
-the point mass at the port, the orifice, the contact rules of INTERFACES.md "Contact") is
+the point mass at the port, the orifice, the contact rules of docs/interfaces.md "Contact") is
 :mod:`rom._dynamics`, shared with the cycle; the Dormand-Prince step is :mod:`rom._dopri`.
 The kernel's arrays travel between the step functions as one tuple
 ``P = (g, disc, trace, vp, modes, ft)``; the valve arrays (and the disc and trace tables)

@@ -3,7 +3,7 @@
 :func:`simulate` is the stage's entry: it takes a :class:`CycleInputs` and returns a
 :class:`CycleResult` (traces of the converged revolution, performance figures, valve events,
 balances). :func:`entitlement` reruns the cycle with one valve's lift prescribed
-(INTERFACES.md "Entitlement"). The numerics live in :mod:`rom._kernels` (numba).
+(docs/interfaces.md "Entitlement"). The numerics live in :mod:`rom._kernels` (numba).
 """
 
 from __future__ import annotations
@@ -350,7 +350,7 @@ def _initial_state(inp: CycleInputs, arr: _Arrays):
 
 
 def simulate(inputs: CycleInputs, *, start: CycleResult | None = None) -> CycleResult:
-    """Integrate revolutions until periodic (INTERFACES.md), then post-process.
+    """Integrate revolutions until periodic (docs/interfaces.md), then post-process.
 
     ``start``: a converged result of a similar case to start from (warm start). With a
     :class:`rom.rating.ShellBalance`, the cylinder-inlet temperature is iterated until the

@@ -1,4 +1,4 @@
-"""Valve events on a lift trace and the entitlement lifts (INTERFACES.md "Events", "Entitlement").
+"""Valve events on a lift trace and the entitlement lifts (docs/interfaces.md "Events", "Entitlement").
 
 All functions take a lift trace sampled uniformly over one revolution (sample ``i`` at
 ``360 i / n`` degrees after TDC) and work on the unwrapped window that starts in the middle
@@ -84,7 +84,7 @@ def _closed_runs(closed: np.ndarray) -> list[tuple[int, int]]:
 
 
 def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> ValveEvents:
-    """Events of INTERFACES.md from a uniformly sampled lift trace of one revolution."""
+    """Events of docs/interfaces.md from a uniformly sampled lift trace of one revolution."""
     x = np.maximum(np.asarray(lift_m, float), 0.0)
     n = x.size
     peak = float(x.max())
@@ -135,7 +135,7 @@ def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> Valve
 
 
 def entitlement_lifts(lift_m: np.ndarray, events: ValveEvents) -> dict[str, np.ndarray]:
-    """Prescribed lifts "no_flutter" and "instantaneous_opening" (INTERFACES.md), same grid."""
+    """Prescribed lifts "no_flutter" and "instantaneous_opening" (docs/interfaces.md), same grid."""
     if events.never_seats or events.i_open is None:
         raise ValueError(events.reason or "no opening to prescribe")
     x = np.roll(np.maximum(np.asarray(lift_m, float), 0.0), -events.window_start)

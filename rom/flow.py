@@ -1,4 +1,4 @@
-"""Effective flow and force areas against lift (the flow table of INTERFACES.md).
+"""Effective flow and force areas against lift (the flow table of docs/interfaces.md).
 
 The cycle takes any table with ``lift_m``, ``effective_flow_area_m2`` and
 ``effective_force_area_m2`` (a :class:`ValveFlow`, or the flow stage's ``FlowTable``:
@@ -13,7 +13,7 @@ The "analytic" table is the textbook model of a reed over a round port:
   Compressor Valves*, 1984; the series rule of orifices);
 * force: stagnant gas on the port area at small lift plus the momentum of the port jet
   turned by the reed: ``A_fe = A_port (1 + (A_ef / A_port)^2)``, which runs from ``A_port``
-  at lift 0 to ``2 A_port`` at large lift (the limits of INTERFACES.md for a wide reed).
+  at lift 0 to ``2 A_port`` at large lift (the limits of docs/interfaces.md for a wide reed).
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def analytic_flow(port_diameter_m: float, *, max_lift_m: float, n: int = 41) -> 
 
 
 def as_valve_flow(table) -> ValveFlow:
-    """A :class:`ValveFlow` from any object with the flow-table columns of INTERFACES.md."""
+    """A :class:`ValveFlow` from any object with the flow-table columns of docs/interfaces.md."""
     if isinstance(table, ValveFlow):
         return table
     try:

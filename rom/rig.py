@@ -16,7 +16,7 @@ Network equations (ideal gas, SI):
   ``dU/dt = mdot_disc h_in - mdot_valve h_out`` (``p = (kappa - 1) U / V``) or isothermal
   (``p = m R T_supply / V``); ``V = 0`` is the quasi-static limit ``mdot_disc = mdot_valve``;
 * valve: ``q_i'' + 2 zeta_i w_i q_i' + w_i^2 q_i = dp0 A_fe(x) gamma_i / A_port
-  + (lambda - F_preload - F_squeeze) phi_i``, ``dp0 = p_manifold - p_atm`` (INTERFACES.md).
+  + (lambda - F_preload - F_squeeze) phi_i``, ``dp0 = p_manifold - p_atm`` (docs/interfaces.md).
 
 :func:`simulate_rig` is the entry; :func:`pulse_metrics` and :func:`oscillation_metrics`
 reduce a result to the figures the paper discusses.

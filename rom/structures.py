@@ -1,7 +1,7 @@
 """Registry of valve structure kinds: how a reed's modes at the port are obtained.
 
 A structure builder takes plain keyword arguments (SI) and returns a :class:`StructureModes`:
-the modes referred to the port (INTERFACES.md "Mode table"), the static point stiffness at the
+the modes referred to the port (docs/interfaces.md "Mode table"), the static point stiffness at the
 port and the bending stress per unit modal coordinate. ``reedsim`` picks the builder by the
 case's ``structure`` key and fills a :class:`rom.valve.ValveModel` from the result; a new
 structure kind is one builder plus one :func:`register_structure` call.

@@ -1,6 +1,6 @@
 """The reduced-order valve: modal record at the port, contact, preload and stiction inputs.
 
-A valve is described by its mode table (INTERFACES.md "Mode table"): per mode the
+A valve is described by its mode table (docs/interfaces.md "Mode table"): per mode the
 frequency, damping ratio, ``phi_port`` (mass-normalised mode at the port centre,
 kg^-1/2) and ``gamma_port`` (its integral over the port disk). Port-referred values are
 ``m_i = 1 / phi_port_i^2``, ``k_i = omega_i^2 m_i``, ``eta_i = gamma_port_i / (A_port phi_port_i)``.
@@ -26,7 +26,7 @@ N_KERNEL_PARAMETERS = 14  # length of ValveModel.kernel_parameters()
 
 @dataclass(frozen=True)
 class ValveMode:
-    """One structural mode referred to the port centre (INTERFACES.md)."""
+    """One structural mode referred to the port centre (docs/interfaces.md)."""
 
     frequency_hz: float
     damping_ratio: float
@@ -163,7 +163,7 @@ def beam_modes(*, free_length_m, width_m, thickness_m, youngs_modulus_pa, densit
 
 
 def modes_from_structural_model(model, *, n_modes: int, damping_ratio: float):
-    """Valve modes from the plate FEM's StructuralModel (duck-typed; INTERFACES.md rule).
+    """Valve modes from the plate FEM's StructuralModel (duck-typed; docs/interfaces.md rule).
 
     The modes entering the port-driven model are those whose static port contribution
     ``|phi gamma| / omega^2`` exceeds 1 % of the largest; the first ``n_modes`` of them.

@@ -99,7 +99,8 @@ def test_the_schema_offers_every_registered_backend_and_structure():
     from cfd.registry import BACKENDS, get_backend
     from reedsim.case.schema import FLOW_BACKENDS, STRUCTURE_KINDS
     from reedsim.pipeline.build import STRUCTURES
+    from rom.structures import structure_names
 
     get_backend(FLOW_BACKENDS[0])  # loads the built-in backends
     assert set(FLOW_BACKENDS) == set(BACKENDS)
-    assert set(STRUCTURE_KINDS) == set(STRUCTURES)
+    assert set(STRUCTURE_KINDS) == set(STRUCTURES) == set(structure_names())

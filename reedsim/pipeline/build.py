@@ -2,8 +2,8 @@
 
 The settings come from :mod:`reedsim.case.settings` (the only reader of the case); this module
 turns them, with the plate-FEM result and the flow table where a valve uses them, into the
-objects of :mod:`rom`. Valve structure kinds are a registry (:data:`STRUCTURES`): a new reed
-model is one builder function and one :func:`register_structure` call.
+objects of :mod:`rom`. Valve structure kinds are a registry: the physics of each kind is a
+builder in :mod:`rom.structures`, and :data:`STRUCTURES` here says which settings it takes.
 
 ``valve_from_case``, ``cycle_inputs`` and ``gas_from_case`` take a case for convenience
 (tests, scripts) and go through the same settings functions.
@@ -12,6 +12,7 @@ model is one builder function and one :func:`register_structure` call.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import asdict
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,78 +40,51 @@ __all__ = ["STRUCTURES", "VALVE_NAMES", "cycle_inputs", "cycle_inputs_from", "ga
            "gas_model_from", "register_structure", "rig_inputs_from", "rig_valve",
            "valve_from_case", "valve_model"]
 
-#: a structure builder: (valve settings, plate-FEM result or None) ->
-#: (modes, static stiffness at the port [N/m], stress per modal coordinate [Pa] or None)
-StructureBuilder = Callable[[ValveSettings, "StructuralModel | None"], tuple]
-STRUCTURES: dict[str, StructureBuilder] = {}
+#: per valve structure kind (the registry of :mod:`rom.structures`): the keyword arguments of
+#: its builder from the valve's settings and the plate-FEM result (None unless "plate")
+StructureArguments = Callable[[ValveSettings, "StructuralModel | None"], dict]
+STRUCTURES: dict[str, StructureArguments] = {}
 
 
-def register_structure(name: str, builder: StructureBuilder) -> StructureBuilder:
-    """Register (or replace) the builder of a valve structure kind."""
-    STRUCTURES[name] = builder
-    return builder
+def register_structure(name: str, arguments: StructureArguments) -> StructureArguments:
+    """Say how the settings feed the rom builder of structure kind ``name`` (registered with
+    :func:`rom.structures.register_structure`)."""
+    STRUCTURES[name] = arguments
+    return arguments
 
 
-def _beam(vs: ValveSettings, structural=None):
-    from rom.valve import beam_modes
+def _beam_reed(vs: ValveSettings):
+    from rom.structures import BeamReed
 
+    b = vs.beam
+    return BeamReed(free_length_m=b.free_length_m, width_m=b.width_m, thickness_m=b.thickness_m,
+                    youngs_modulus_pa=b.youngs_modulus_pa, density_kg_m3=b.density_kg_m3,
+                    port_center_m=b.port_center_m, port_diameter_m=b.port_diameter_m,
+                    damping_ratio=vs.damping_ratio, shape=b.shape)
+
+
+def _beam(vs: ValveSettings, structural=None) -> dict:
     if vs.beam is None:
         raise CaseError(f"{vs.name}_valve.structure = 'beam' needs a parametric reed shape; "
                         "a CAD reed needs structure = 'plate'")
-    modes, static, info = beam_modes(**_beam_arguments(vs))
-    return modes, static, (info["stress_per_modal_coordinate_pa"],)
+    return asdict(_beam_reed(vs))
 
 
-def _beam_arguments(vs: ValveSettings) -> dict:
-    b = vs.beam
-    return dict(free_length_m=b.free_length_m, width_m=b.width_m, thickness_m=b.thickness_m,
-                youngs_modulus_pa=b.youngs_modulus_pa, density_kg_m3=b.density_kg_m3,
-                port_center_m=b.port_center_m, port_diameter_m=b.port_diameter_m,
-                damping_ratio=vs.damping_ratio, shape=b.shape)
-
-
-def _plate(vs: ValveSettings, structural=None):
-    from rom.valve import modes_from_structural_model
-
+def _plate(vs: ValveSettings, structural=None) -> dict:
     if structural is None:
         raise CaseError(f"{vs.name}_valve.structure = 'plate' needs the plate FEM result "
                         "(run through the pipeline: reedsim run)")
-    modes = modes_from_structural_model(structural, n_modes=vs.n_modes,
-                                        damping_ratio=vs.damping_ratio)
-    return (modes, float(structural.static_stiffness_point_n_per_m),
-            _plate_modal_stress(structural, vs.n_modes))
+    return dict(structural_model=structural, n_modes=vs.n_modes,
+                damping_ratio=vs.damping_ratio)
 
 
-def _identified(vs: ValveSettings, structural=None):
-    """Mode 1 from a measured frequency and modal mass; the port-mean factor eta and the
-    stress per unit lift come from beam theory of the reed (eta is within 0.2 % of 1 for a
-    reed over its port, docs/rom.md)."""
-    from rom.valve import ValveMode, beam_modes
-
-    mass = vs.identified_modal_mass_kg
-    phi = 1.0 / np.sqrt(mass)
-    eta, stress_per_lift = 1.0, None
-    if vs.beam is not None:
-        (beam,), _k, info = beam_modes(**_beam_arguments(vs))
-        eta = beam.gamma_port / (np.pi * vs.port_diameter_m**2 / 4 * beam.phi_port)
-        stress_per_lift = info["stress_per_modal_coordinate_pa"] / beam.phi_port
-    area = np.pi * vs.port_diameter_m**2 / 4
-    mode = ValveMode(vs.identified_natural_frequency_hz, vs.damping_ratio, phi,
-                     eta * area * phi, "bending")
-    omega = 2 * np.pi * vs.identified_natural_frequency_hz
-    stress = None if stress_per_lift is None else (stress_per_lift * phi,)
-    return (mode,), omega**2 * mass, stress
-
-
-def _plate_modal_stress(structural, n_modes: int) -> tuple[float, ...] | None:
-    """Peak surface von Mises stress per unit modal coordinate of each port mode (FEM)."""
-    indices = structural.port_mode_indices(n_modes)
-    try:
-        return tuple(float(structural.modal_stress(np.eye(len(indices))[i],
-                                                   mode_indices=indices).von_mises_pa)
-                     for i in range(len(indices)))
-    except (AttributeError, TypeError, ValueError):
-        return None
+def _identified(vs: ValveSettings, structural=None) -> dict:
+    """Mode 1 from the measured frequency and modal mass; eta and the stress per lift from
+    beam theory of a parametric reed (rom.structures.identified_structure)."""
+    return dict(natural_frequency_hz=vs.identified_natural_frequency_hz,
+                modal_mass_kg=vs.identified_modal_mass_kg, port_diameter_m=vs.port_diameter_m,
+                damping_ratio=vs.damping_ratio,
+                beam=None if vs.beam is None else _beam_reed(vs))
 
 
 register_structure("beam", _beam)
@@ -124,14 +98,17 @@ def valve_model(vs: ValveSettings, *, structural: StructuralModel | None = None,
     ``flow``: a computed flow table (any object with the docs/interfaces.md columns), else
     the analytic table up to the stop or 0.4 port diameters."""
     from rom.flow import analytic_flow, as_valve_flow
+    from rom.structures import get_structure
     from rom.valve import ValveModel
 
     try:
-        builder = STRUCTURES[vs.structure]
+        arguments = STRUCTURES[vs.structure]
     except KeyError:
         raise CaseError(f"{vs.name}_valve.structure = {vs.structure!r}: unknown (known: "
                         f"{', '.join(sorted(STRUCTURES))})") from None
-    modes, static, stress = builder(vs, structural)
+    built = get_structure(vs.structure)(**arguments(vs, structural))
+    modes, static, stress = (built.modes, built.static_stiffness_n_per_m,
+                             built.stress_per_modal_coordinate_pa)
     table: ValveFlow = (analytic_flow(vs.port_diameter_m, max_lift_m=vs.max_lift_m)
                         if flow is None else as_valve_flow(flow))
     return ValveModel(

@@ -169,15 +169,16 @@ def nozzle(area, p0, rho0, p1, kappa):
     """Isentropic compressible orifice mass flow from stagnation (p0, rho0) to p1 (>= 0)."""
     if area <= 0.0 or p0 <= p1:
         return 0.0
-    pr = p1 / p0
-    prc = (2.0 / (kappa + 1.0)) ** (kappa / (kappa - 1.0))
-    if pr < prc:
-        pr = prc
-    one = 1.0 - pr
-    if one < 1e-7:
-        psi2 = 2.0 * one * (1.0 - 0.5 * one / kappa)
-    else:
-        psi2 = 2.0 * kappa / (kappa - 1.0) * (pr ** (2.0 / kappa) - pr ** ((kappa + 1.0) / kappa))
+    # ln(p1/p0) from the pressure difference (no rounding of 1 - p1/p0 at low Mach number),
+    # clamped at the critical ratio; pr^(2/k) - pr^((k+1)/k) = pr^((k+1)/k) expm1(((1-k)/k)
+    # ln pr) has no cancellation (the former series 2e(1 - e/(2k)) had a wrong second term,
+    # 2e(1 - 3e/(2k)), and the closed form lost ~1e-8 to cancellation just above it)
+    ln_pr = math.log1p(-(p0 - p1) / p0)
+    ln_prc = kappa / (kappa - 1.0) * math.log(2.0 / (kappa + 1.0))
+    if ln_pr < ln_prc:
+        ln_pr = ln_prc
+    diff = math.exp((kappa + 1.0) / kappa * ln_pr) * math.expm1((1.0 - kappa) / kappa * ln_pr)
+    psi2 = 2.0 * kappa / (kappa - 1.0) * diff
     return area * math.sqrt(p0 * rho0 * psi2)
 
 

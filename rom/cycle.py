@@ -446,8 +446,11 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
     states = s[:, K.N_AUX + 1]
     flags_s, flags_d = (states // 10).astype(int), (states % 10).astype(int)
     xs, xd = s[:, 1 + K.A_X_S], s[:, 1 + K.A_X_D]
-    ev_s = valve_events(xs, held=flags_s == K.SEAT)
-    ev_d = valve_events(xd, held=flags_d == K.SEAT)
+    # seat arrivals between samples (a bounce shorter than a sample) count as closed at the
+    # nearest sample: the event rules need every seat arrival, not only those sampled
+    n_s = xs.size
+    ev_s = valve_events(xs, held=(flags_s == K.SEAT) | _seat_arrivals(impacts, 0, n_s, 1 / f))
+    ev_d = valve_events(xd, held=(flags_d == K.SEAT) | _seat_arrivals(impacts, 1, n_s, 1 / f))
     summaries = []
     for k, (v, ev, fl, loss) in enumerate(((inp.suction, ev_s, flags_s, loss_s),
                                            (inp.discharge, ev_d, flags_d, loss_d))):
@@ -482,6 +485,16 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
         suction=summaries[0], discharge=summaries[1], suction_events=ev_s, discharge_events=ev_d,
         cycles_to_converge=cycles, final_state=y_end.copy(), final_flags=np.array(flags),
         impacts=impacts, counters=counters_d)
+
+
+def _seat_arrivals(impacts, k, n, period):
+    """Samples nearest to the seat arrivals (impact kinds 1 and 3) that valve k's event log
+    holds for the revolution sampled at ``n`` points."""
+    mask = np.zeros(n, dtype=bool)
+    if impacts.size:
+        rows = impacts[(impacts[:, 1] == k) & np.isin(impacts[:, 2], (1, 3))]
+        mask[np.rint(np.mod(rows[:, 0] / period, 1.0) * n).astype(int) % n] = True
+    return mask
 
 
 def _modal_history(samples, offset, n):

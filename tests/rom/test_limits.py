@@ -68,9 +68,10 @@ FLUX_DP = [1e-3, 5e-3, 2e-2, 1e-1, 1.0, 1e2, 1e4, 1e5, 2.0e5, -1e4, -5e-3]
 
 @pytest.mark.parametrize("dp", FLUX_DP)
 def test_orifice_flux_matches_the_isentropic_formula(suction, dp):
-    """Within 1e-9 (the issue's bound; a correct double-precision evaluation reaches ~1e-15,
-    the dp = 5e-3 Pa point fails at 1.8e-8 with a wrong second-order term of the low-Mach
-    series, the 2e-2 Pa point at ~2e-9 with the cancelling closed form)."""
+    """Within 1e-9, the issue's bound, and within 1e-14 (measured 3.3e-16 over these points;
+    the bound allows a few tens of ulp for the platform's exp / expm1 / log1p). The former
+    kernel failed at dp = 1e-3 and 5e-3 Pa by 1.8e-8 (a wrong second-order term of its
+    low-Mach series)."""
     mdot, inp = _rig_flux(suction, dp)
     r, kappa = GASES[inp.gas]
     pa = inp.atmospheric_pressure_pa
@@ -81,6 +82,7 @@ def test_orifice_flux_matches_the_isentropic_formula(suction, dp):
     else:
         ref = -_isentropic_flux(2.0e-5, pa, t, p, r, kappa)
     assert mdot == pytest.approx(ref, rel=1e-9, abs=0.0)
+    assert mdot == pytest.approx(ref, rel=1e-14, abs=0.0)
 
 
 def test_choked_flux_is_independent_of_the_back_pressure(suction):
@@ -93,6 +95,7 @@ def test_choked_flux_is_independent_of_the_back_pressure(suction):
         ref = 2.0e-5 * p0 * np.sqrt(k / (r * inp.temperature_k)) * (2 / (k + 1)) ** (
             (k + 1) / (2 * (k - 1)))
         assert mdot == pytest.approx(ref, rel=1e-9, abs=0.0)
+    assert mdot == pytest.approx(ref, rel=1e-14, abs=0.0)
 
 
 def test_low_mach_flux_tends_to_the_incompressible_orifice(suction):
@@ -119,7 +122,7 @@ def test_static_lift_under_constant_pressure_is_dp_afe_over_k(suction):
     """A reed of eta = 1 (gamma = A_port phi) under a constant dp settles at
     x = dp A_fe(x) / k (INTERFACES.md valve model at rest; k = omega^2 / phi^2), solved with
     scipy's PCHIP of the same table. 0.1 % is the issue's bound; the measured error is the
-    settled transient, < 1e-7 after 60 time constants."""
+    integration error once settled (60 time constants): 3e-10."""
     m = suction.modes[0]
     mode = ValveMode(m.frequency_hz, 0.7, m.phi_port, suction.port_area_m2 * m.phi_port)
     v = replace(suction, modes=(mode,))
@@ -133,7 +136,7 @@ def test_static_lift_under_constant_pressure_is_dp_afe_over_k(suction):
     afe = PchipInterpolator(v.flow.lift_m, v.flow.effective_force_area_m2)
     x = brentq(lambda x: x - dp * float(afe(x)) / k, 0.0, float(v.flow.lift_m[-1]))
     assert res.lift_m[-1] == pytest.approx(x, rel=1e-3, abs=0.0)
-    assert res.lift_m[-1] == pytest.approx(x, rel=1e-6, abs=0.0)  # the measured agreement, x 10
+    assert res.lift_m[-1] == pytest.approx(x, rel=3e-9, abs=0.0)  # 10 x the measured 3e-10
     # and not the force of the lift-0 area alone
     assert abs(res.lift_m[-1] - dp * float(afe(0.0)) / k) > 1e-2 * x
 
@@ -214,7 +217,8 @@ def test_wall_heat_matches_a_hand_calculation(ideal_result):
 def test_leakage_matches_the_gap_flow_formula(ideal_result):
     """docs/rom.md: ``mdot = rho pi D g^3 (p - p_s) / (12 mu L_p)`` to the shell (rho of the
     upstream side: the cylinder, or the shell gas at the inlet state), on the sampled
-    pressure history; constant mu (ideal gas): 1e-6 (quadrature only, measured < 1e-7)."""
+    pressure history; constant mu (ideal gas): quadrature only, measured 1.6e-8, bound
+    2e-7."""
     r = ideal_result
     inp = r.inputs
     rat = inp.gas.rating
@@ -227,14 +231,14 @@ def test_leakage_matches_the_gap_flow_formula(ideal_result):
     per_cycle = _cycle_integral(r, mleak)
     assert inp.piston_gap_m > 0
     leak = r.figures["piston_leakage_kg_s"] / inp.speed_hz
-    assert leak == pytest.approx(per_cycle, rel=1e-6, abs=0.0)
+    assert leak == pytest.approx(per_cycle, rel=2e-7, abs=0.0)
 
 
 def test_real_gas_wall_heat_and_leakage_with_coolprop_transport(default_inputs):
     """The same hand calculations for the real gas with CoolProp's mu, k, cp at the sampled
     (p, T): the kernel interpolates them from its table, which the tolerance allows for:
-    heat within 1e-3 of the gross heat (measured 2e-4), leakage within 1e-3 (measured
-    3e-5)."""
+    heat within 5e-4 of the gross heat (measured 5.5e-5), leakage within 1e-4 (measured
+    1.1e-5)."""
     solver = replace(default_inputs.solver, output_points=5760, relative_tolerance=1e-8)
     r = simulate(replace(default_inputs, solver=solver))
     inp = r.inputs
@@ -250,13 +254,13 @@ def test_real_gas_wall_heat_and_leakage_with_coolprop_transport(default_inputs):
     q = np.where(np.radians(r.theta_deg) < np.pi, _adair(r, rho, mu, kc, cp, 2.0),
                  _adair(r, rho, mu, kc, cp, 1.0))
     gross = _cycle_integral(r, np.abs(q)) * inp.speed_hz
-    assert abs(r.figures["wall_heat_w"] - heat) < 1e-3 * gross
+    assert abs(r.figures["wall_heat_w"] - heat) < 5e-4 * gross
     ps = inp.gas.rating.suction_pressure_pa
     cond = np.pi * kin.bore_m * inp.piston_gap_m**3 / (12 * mu * inp.piston_length_m)
     mleak = np.where(r.pressure_pa > ps, rho, inp.gas.inlet_state()[0]) * cond * (
         r.pressure_pa - ps)
     leak = _cycle_integral(r, mleak) * inp.speed_hz
-    assert r.figures["piston_leakage_kg_s"] == pytest.approx(leak, rel=1e-3, abs=0.0)
+    assert r.figures["piston_leakage_kg_s"] == pytest.approx(leak, rel=1e-4, abs=0.0)
 
 
 # ---------------------------------------------------------------------------------------

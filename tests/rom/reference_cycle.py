@@ -1,10 +1,14 @@
 """An independent reference implementation of the compressor cycle of docs/rom.md.
 
-Plain Python + ``scipy.integrate.solve_ivp`` (LSODA or Radau, rtol <= 1e-9) of the documented
-equations, sharing no code with ``rom._kernels`` (nor with rom.flow, rom.properties,
-rom.kinematics or rom.events): it reads the plain fields of a ``rom.cycle.CycleInputs``
-(geometry, speed, fluid name, rating-point pressures and temperatures, mode tables, flow
-tables, contact and option scalars) and computes everything else itself:
+Plain Python + scipy's LSODA (rtol 1e-9; Radau selectable) of the documented equations,
+sharing no code with ``rom._kernels`` (nor with rom.flow, rom.properties, rom.kinematics or
+rom.events). The LSODA ``OdeSolver`` is stepped here exactly as ``solve_ivp`` steps it, but
+the events are watched on the accepted step ends and located by Brent's method on the step's
+dense output with a fallback to the step end: ``solve_ivp``'s own root finder raises when
+LSODA's interpolant does not reproduce the sign change of the step ends (seen with a
+plenum). It reads the plain fields of a ``rom.cycle.CycleInputs`` (geometry, speed, fluid
+name, rating-point pressures and temperatures, mode tables, flow tables, contact and option
+scalars) and computes everything else itself:
 
 * crank-slider volume ``V = V_c + A_p s(theta)``, ``s = r(1 - cos) + l(1 - sqrt(1 - (r/l)^2
   sin^2))`` and its derivative (docs/rom.md "Equations");
@@ -18,7 +22,7 @@ tables, contact and option scalars) and computes everything else itself:
 * valves: N modes ``q_i'' + 2 zeta_i w_i q_i' + w_i^2 q_i = dp0 A_fe(x) gamma_i / A_port +
   (lambda - F_preload) phi_i``, ``x = sum phi_i q_i``; ``A_ef`` and ``A_fe`` by
   ``scipy.interpolate.PchipInterpolator`` of the flow table, clamped to its range;
-* contact (INTERFACES.md "Contact"): seat and stop crossings as terminal solve_ivp events;
+* contact (INTERFACES.md "Contact"): seat and stop crossings as located events;
   impact ``dq_i' = -(1 + e) v phi_i / sum phi^2``, rest below ``contact_rest_speed_m_s``, held
   by the multiplier ``lambda`` until it changes sign (a terminal event);
 * wall heat (Adair et al. 1972): ``Nu = 0.053 Re^0.8 Pr^0.6``, ``Re = rho w_g D_h^2 / mu``,
@@ -195,7 +199,7 @@ class RefResult:
 
 
 class ReferenceCycle:
-    """The cycle of docs/rom.md, integrated by solve_ivp; ``run()`` to a periodic state."""
+    """The cycle of docs/rom.md, integrated by LSODA; ``run()`` to a periodic state."""
 
     def __init__(self, inputs, *, rtol=1e-9, method="LSODA", max_step_deg=0.5):
         if inputs.suction_pressure_trace is not None or inputs.discharge_pressure_trace is not None:
@@ -472,7 +476,7 @@ class ReferenceCycle:
         return y, modes, segs, log
 
     def _segment(self, t0, t1, y0, modes, evs):
-        """Step an LSODA solver (scipy's OdeSolver interface, as solve_ivp would) from t0 to t1,
+        """Step the LSODA solver (scipy's OdeSolver, as solve_ivp would) from t0 to t1,
         watching the event functions g (fire when g goes from > 0 to <= 0) on the accepted
         step ends and locating the first crossing by Brent's method on the step's dense
         output. Returns (t_end, y_end, event index or None, [(t_a, t_b, dense)])."""

@@ -69,12 +69,20 @@ def _case_inputs(name, default_inputs, default_case, tmp_path_factory):
     raise KeyError(name)
 
 
+_REFERENCES = {}
+
+
+def _reference(name, inputs):
+    if name not in _REFERENCES:
+        _REFERENCES[name] = ReferenceCycle(inputs).run(periodic_tolerance=1e-5)
+    return _REFERENCES[name]
+
+
 @pytest.fixture(scope="module", params=["default", "ideal", "plate", "twomode", "plenum"])
 def pair(request, default_inputs, default_case, tmp_path_factory):
     inputs = _case_inputs(request.param, default_inputs, default_case, tmp_path_factory)
     production = simulate(inputs)
-    reference = ReferenceCycle(inputs).run(periodic_tolerance=1e-5)
-    return request.param, inputs, production, reference
+    return request.param, inputs, production, _reference(request.param, inputs)
 
 
 def test_figures_agree(pair):
@@ -134,3 +142,28 @@ def test_pressure_traces(pair):
     _name, inputs, prod, ref = pair
     err = np.max(np.abs(prod.pressure_pa - ref.pressure_pa)) / inputs.discharge_pressure_pa
     assert err < 1e-3
+
+
+def _lift_error(prod, ref, k, valve):
+    release, impact = _first_impact_deg(ref, k)
+    window = np.mod(prod.theta_deg - release, 360.0) <= np.mod(impact - release, 360.0)
+    x_prod, x_ref = getattr(prod, f"{valve}_lift_m"), getattr(ref, f"{valve}_lift_m")
+    return np.max(np.abs(x_prod[window] - x_ref[window])) / x_ref.max()
+
+
+def test_the_comparison_catches_a_ten_percent_gas_force_error(default_inputs):
+    """The issue's example of an error no rom test caught: the gas force 10 % high (A_fe
+    scaled in the production's inputs only). Against the reference of the unchanged case
+    the lifts up to the first impact differ by 7.3 % (suction) and 9.1 % (discharge) of the
+    peak, beyond the 1 % bound, and the EER by 5.8e-3, beyond the 0.3 % bound."""
+    ref = _reference("default", default_inputs)
+    wrong = {}
+    for name in ("suction", "discharge"):
+        v = getattr(default_inputs, name)
+        flow = replace(v.flow, effective_force_area_m2=1.1 * np.asarray(
+            v.flow.effective_force_area_m2))
+        wrong[name] = replace(v, flow=flow)
+    prod = simulate(replace(default_inputs, **wrong))
+    for k, name in ((0, "suction"), (1, "discharge")):
+        assert _lift_error(prod, ref, k, name) > 1e-2, name
+    assert abs(prod.eer_btu_per_wh / ref.figures["eer_btu_per_wh"] - 1) > ISSUE_RTOL

@@ -503,8 +503,12 @@ def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wa
     flags_s = (states // K.STATE_CODE).astype(int)
     flags_d = (states % K.STATE_CODE).astype(int)
     xs, xd = s[:, 1 + K.A_X_S], s[:, 1 + K.A_X_D]
-    ev_s = valve_events(xs, held=flags_s == K.SEAT)
-    ev_d = valve_events(xd, held=flags_d == K.SEAT)
+    # seat arrivals between samples (a bounce shorter than a sample) count as closed at the
+    # nearest sample: the event rules need every seat arrival, not only those sampled
+    n_s = xs.size
+    period = 1.0 / inp.speed_hz
+    ev_s = valve_events(xs, held=(flags_s == K.SEAT) | _seat_arrivals(impacts, 0, n_s, period))
+    ev_d = valve_events(xd, held=(flags_d == K.SEAT) | _seat_arrivals(impacts, 1, n_s, period))
     suction, discharge = (
         _valve_summary(inp, k, v, ev, fl, loss, impacts, s, y_end[oq:], os_ if k == 0 else od)
         for k, (v, ev, fl, loss) in enumerate((
@@ -620,6 +624,26 @@ def _discharge_temperature(inp: CycleInputs, q) -> float:
         return float(inp.gas.pressure_temperature(rho, u)[1])
     except (ValueError, ModelError):
         return float("nan")
+
+
+def _seat_arrivals(impacts, k, n, period):
+    """Samples nearest to the seat arrivals (impact kinds 1 and 3) that valve k's event log
+    holds for the revolution sampled at ``n`` points."""
+    mask = np.zeros(n, dtype=bool)
+    if impacts.size:
+        rows = impacts[(impacts[:, 1] == k) & np.isin(impacts[:, 2], (1, 3))]
+        mask[np.rint(np.mod(rows[:, 0] / period, 1.0) * n).astype(int) % n] = True
+    return mask
+
+
+def _seat_arrivals(impacts, k, n, period):
+    """Samples nearest to the seat arrivals (impact kinds of SEAT_EVENTS) that valve k's event
+    log holds for the revolution sampled at ``n`` points."""
+    mask = np.zeros(n, dtype=bool)
+    if impacts.size:
+        rows = impacts[(impacts[:, 1] == k) & np.isin(impacts[:, 2], SEAT_EVENTS)]
+        mask[np.rint(np.mod(rows[:, 0] / period, 1.0) * n).astype(int) % n] = True
+    return mask
 
 
 def _modal_history(samples, offset, n):

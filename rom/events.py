@@ -1,4 +1,5 @@
-"""Valve events on a lift trace and the entitlement lifts (docs/interfaces.md "Events", "Entitlement").
+"""Valve events on a lift trace and the entitlement lifts (docs/interfaces.md "Events",
+"Entitlement").
 
 All functions take a lift trace sampled uniformly over one revolution (sample ``i`` at
 ``360 i / n`` degrees after TDC) and work on the unwrapped window that starts in the middle

@@ -1,14 +1,18 @@
 """On-disk cache of pipeline stage results (geometry, mesh, modes, flow tables, figures).
 
-Each entry is one pickled stage result, named by the SHA-256 of everything it depends on: the
+Each entry is one stage result stored as plain data (:mod:`reedcore.plain`: an ``.npz``
+archive read with ``allow_pickle=False`` whose arrays hold the numbers and whose one JSON
+member holds the rest), named by the SHA-256 of everything it depends on: the
 stage name, the reedsim version, the stage's code version (a hash of the source of the
 packages it runs, :data:`STAGE_CODE`, so an edited solver never reuses an old result), a
 per-stage format number, the stage's settings (:mod:`reedsim.case.settings`) and the keys of
 the stage results it was computed from (so a changed geometry invalidates the mesh, the
-modes and the figures downstream). An entry is written atomically (temporary file,
-then rename) and starts with a small header repeating its key; an entry that cannot be read,
-has the wrong header or holds an object of the wrong type is recomputed with a warning, never
-trusted.
+modes and the figures downstream). Each stage result type has a :class:`Codec`: a
+to-plain / from-plain pair, whose reader checks every field's type and shape. An entry is
+written atomically (temporary file, then rename) and repeats its stage, key and type; reading
+one can never run code, and an entry that cannot be read, names another stage, key or type,
+or fails its reader's checks is recomputed with a warning (the run's ``cache_warnings``),
+never trusted. Old pickled entries (``*.pkl``, format 1) are never opened.
 
 The folder is ``$REEDSIM_CACHE_DIR/stages`` or ``~/.cache/reedsim/stages`` (the property
 tables of :mod:`rom._cache` live beside it), or the folder given with ``reedsim run --cache``.
@@ -21,17 +25,39 @@ import hashlib
 import importlib.util
 import json
 import logging
-import pickle
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from reedcore import plain
 from reedcore.atomic import write_bytes
 from reedsim import __version__
 
 logger = logging.getLogger(__name__)
 
-MAGIC = b"reedsim-stage-cache 1\n"
+#: the format of an entry (in its header); entries of another format are misses
+ENTRY_FORMAT = "reedsim-stage-cache 2"
+SUFFIX = ".npz"
 _MISSING = object()
+
+
+@dataclass(frozen=True)
+class Codec:
+    """How one result type is stored: ``to_plain(value) -> tree`` and ``from_plain(tree) ->
+    value`` (trees of :mod:`reedcore.plain`); ``from_plain`` raises on any unexpected field,
+    type or shape. ``name`` is stored in the entry and must match on reading."""
+
+    name: str
+    to_plain: Callable
+    from_plain: Callable
+
+
+def _same(tree):
+    return tree
+
+
+#: a plain tree stored as it is (numbers, strings, lists, dicts, arrays, bytes)
+PLAIN = Codec("plain", _same, _same)
 
 
 def default_cache_dir() -> Path:
@@ -83,7 +109,8 @@ def _json_default(obj):
 
 @dataclass
 class StageCache:
-    """A folder of pickled stage results; ``enabled=False`` makes every lookup a miss.
+    """A folder of stage results stored as plain data; ``enabled=False`` makes every lookup a
+    miss.
 
     ``events`` records what happened to every lookup (``hit``, ``miss``, ``corrupt``, ``off``)
     and ``warnings`` the messages of entries that were unreadable, for the run's provenance.
@@ -100,21 +127,25 @@ class StageCache:
         self.folder = Path(self.folder)
 
     def path(self, stage: str, key: str) -> Path:
-        return self.folder / stage / f"{key}.pkl"
+        return self.folder / stage / f"{key}{SUFFIX}"
 
-    def load(self, stage: str, key: str, kind: type | tuple = object):
+    def load(self, stage: str, key: str, codec: Codec = PLAIN):
         """The cached object, or ``None`` (absent, disabled, or unreadable: warned)."""
         if not self.enabled:
             self.events.append((stage, key, "off"))
             return None
         path = self.path(stage, key)
-        value = self._read(path, stage, key, kind)
+        value = self._read(path, stage, key, codec)
         if value is _MISSING:
             return None
         self.events.append((stage, key, "hit"))
         return value
 
-    def _read(self, path: Path, stage: str, key: str, kind):
+    @staticmethod
+    def header(stage: str, key: str, codec: Codec) -> dict:
+        return {"format": ENTRY_FORMAT, "stage": stage, "key": key, "type": codec.name}
+
+    def _read(self, path: Path, stage: str, key: str, codec: Codec):
         try:
             with open(path, "rb") as fh:
                 blob = fh.read()
@@ -124,12 +155,12 @@ class StageCache:
         except OSError as exc:
             return self._corrupt(path, stage, key, f"cannot read it ({exc.strerror})")
         try:
-            header, _, payload = blob[len(MAGIC):].partition(b"\n")
-            if not blob.startswith(MAGIC) or json.loads(header) != {"stage": stage, "key": key}:
-                raise ValueError("wrong header")
-            value = pickle.loads(payload)
-            if not isinstance(value, kind):
-                raise TypeError(f"holds a {type(value).__name__}")
+            tree = plain.unpack(blob)  # never unpickles
+            if not isinstance(tree, dict) or set(tree) != {"header", "value"}:
+                raise plain.PlainDataError("not a stage cache entry")
+            if tree["header"] != self.header(stage, key, codec):
+                raise plain.PlainDataError(f"wrong header {tree['header']!r}")
+            value = codec.from_plain(tree["value"])
         except Exception as exc:  # noqa: BLE001 - any unreadable entry is recomputed
             return self._corrupt(path, stage, key, f"{type(exc).__name__}: {exc}")
         return value
@@ -141,15 +172,15 @@ class StageCache:
         self.events.append((stage, key, "corrupt"))
         return _MISSING
 
-    def save(self, stage: str, key: str, value) -> None:
+    def save(self, stage: str, key: str, value, codec: Codec = PLAIN) -> None:
         """Write an entry atomically; a cache that cannot be written only logs a warning."""
         if not self.enabled:
             return
         path = self.path(stage, key)
-        header = json.dumps({"stage": stage, "key": key}).encode()
         try:
-            blob = MAGIC + header + b"\n" + pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:
+            blob = plain.pack({"header": self.header(stage, key, codec),
+                               "value": codec.to_plain(value)})
+        except (plain.PlainDataError, TypeError, AttributeError, ValueError) as exc:
             logger.warning("stage %s: result cannot be cached (%s)", stage, exc)
             return
         try:
@@ -159,11 +190,11 @@ class StageCache:
             logger.warning(message)
             self.warnings.append(message)
 
-    def cached(self, stage: str, key: str, compute, kind: type | tuple = object):
+    def cached(self, stage: str, key: str, compute, codec: Codec = PLAIN):
         """``(value, hit)``: the cached value, or ``compute()`` saved under ``key``."""
-        value = self.load(stage, key, kind)
+        value = self.load(stage, key, codec)
         if value is not None:
             return value, True
         value = compute()
-        self.save(stage, key, value)
+        self.save(stage, key, value, codec)
         return value, False

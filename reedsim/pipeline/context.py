@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-from reedsim.pipeline.cache import StageCache
+from reedsim.pipeline.cache import Codec, StageCache
 
 logger = logging.getLogger("reedsim.pipeline")
 
@@ -62,14 +62,15 @@ class Context:
         logger.info("stage %s", name)
         self.progress.stage_started(name, total)
 
-    def cached(self, stage: str, item: str, key: str, compute: Callable, kind=object):
-        """Look ``key`` up in the cache, else compute and store; records hit or miss."""
+    def cached(self, stage: str, item: str, key: str, compute: Callable, codec: Codec):
+        """Look ``key`` up in the cache, else compute and store (as ``codec`` says); records
+        hit or miss."""
         self._item_keys[item] = key
         if self.cache is None:
             self._item_states[item] = "off"
             return compute()
         n_events = len(self.cache.events)
-        value, _hit = self.cache.cached(stage, key, compute, kind)
+        value, _hit = self.cache.cached(stage, key, compute, codec)
         state = self.cache.events[n_events][2]  # the lookup's own event: hit/miss/corrupt/off
         self._item_states[item] = state
         return value

@@ -36,7 +36,8 @@ from reedcore.errors import ReedsimError
 from reedsim.case import Case
 from reedsim.case import settings as cs
 from reedsim.case.settings import DEFAULT_COMPUTED_BACKEND, VALVE_NAMES
-from reedsim.pipeline.cache import stage_key
+from reedsim.pipeline import codecs
+from reedsim.pipeline.cache import Codec, stage_key
 from reedsim.pipeline.context import Context, StageRecord
 
 if TYPE_CHECKING:
@@ -67,7 +68,7 @@ class PipelineError(ReedsimError, RuntimeError):
 
 
 def _per_valve(ctx: Context, stage: str, keys: Mapping[str, str],
-               compute: Callable[[str], object], kind, *,
+               compute: Callable[[str], object], codec: Codec, *,
                steps: Callable[[str], int] | None = None):
     """The cached loop of a per-valve stage: ``{valve: result}`` for the valves of ``keys``,
     between the stage's start and end records.
@@ -77,7 +78,7 @@ def _per_valve(ctx: Context, stage: str, keys: Mapping[str, str],
     ctx.begin(stage, len(keys) if steps is None else sum(steps(v) for v in keys))
     values = {}
     for valve, key in keys.items():
-        values[valve] = ctx.cached(stage, valve, key, lambda v=valve: compute(v), kind)
+        values[valve] = ctx.cached(stage, valve, key, lambda v=valve: compute(v), codec)
         if steps is None:
             ctx.progress.step(valve)
         elif ctx.state(valve) == "hit":
@@ -126,13 +127,11 @@ def build_geometry(settings: cs.GeometrySettings) -> ReedGeometry:
 def geometry_stage(case: Case, *, ctx: Context | None = None,
                    valves: tuple[str, ...] = VALVE_NAMES) -> Geometries:
     """Reed planform, port and stop of each valve, from parameters or the CAD file."""
-    from geometry import ReedGeometry
-
     ctx = ctx or Context()
     settings = {v: cs.geometry_settings(case, v) for v in valves}
     keys = {v: geometry_key(s) for v, s in settings.items()}
     values = _per_valve(ctx, "geometry", keys, lambda v: build_geometry(settings[v]),
-                        ReedGeometry)
+                        codecs.GEOMETRY)
     return Geometries(values, keys)
 
 
@@ -152,14 +151,12 @@ def build_mesh(geometry: ReedGeometry, settings: cs.MeshSettings) -> ReedMesh:
 
 def mesh_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None) -> Meshes:
     """Tagged triangle mesh of each reed with the case's ``[<valve>.mesh]`` sizes and order."""
-    from geometry import ReedMesh
-
     ctx = ctx or Context()
     settings = {v: cs.mesh_settings(case, v) for v in geometries.valves}
     keys = {v: stage_key("mesh", geometry=geometries.keys[v], settings=s.key_parts(),
                          format=STAGE_FORMATS["mesh"]) for v, s in settings.items()}
     values = _per_valve(ctx, "mesh", keys,
-                        lambda v: build_mesh(geometries.valves[v], settings[v]), ReedMesh)
+                        lambda v: build_mesh(geometries.valves[v], settings[v]), codecs.MESH)
     return Meshes(values, keys, geometries)
 
 
@@ -183,14 +180,12 @@ def modes_stage(case: Case, meshes: Meshes, *, ctx: Context | None = None,
                 settings: Mapping[str, cs.ModalSettings] | None = None) -> Modes:
     """Plate FEM modes of each reed (material and ``[<valve>.fem]`` of the case, or the
     given ``settings`` per valve)."""
-    from fem import StructuralModel
-
     ctx = ctx or Context()
     settings = settings or {v: cs.modal_settings(case, v) for v in meshes.valves}
     keys = {v: stage_key("modes", mesh=meshes.keys[v], settings=settings[v].key_parts(),
                          format=STAGE_FORMATS["modes"]) for v in meshes.valves}
     values = _per_valve(ctx, "modes", keys,
-                        lambda v: solve_plate(meshes.valves[v], settings[v]), StructuralModel)
+                        lambda v: solve_plate(meshes.valves[v], settings[v]), codecs.MODES)
     return Modes(values, keys, meshes)
 
 
@@ -287,7 +282,7 @@ def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
 
         return solve_flow(settings[valve], on_lift=progress)
 
-    values = _per_valve(ctx, "flow", keys, compute, FlowResult,
+    values = _per_valve(ctx, "flow", keys, compute, codecs.FLOW,
                         steps=lambda v: _lift_steps(settings[v]))
     return Flows(values, keys, geometries)
 

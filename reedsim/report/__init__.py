@@ -14,12 +14,14 @@ import shutil
 import time
 from pathlib import Path
 
+from reedcore import plain as p
 from reedcore.atomic import write_text
 from reedsim import __version__
 from reedsim.case import Case
 from reedsim.case.settings import VALVE_NAMES
 from reedsim.pipeline import Context, NullProgress, PipelineResult, compute
-from reedsim.pipeline.cache import StageCache, stage_key
+from reedsim.pipeline.cache import Codec, StageCache, stage_key
+from reedsim.pipeline.codecs import png as check_png
 from reedsim.report.publish import OUTPUT_MARKER, OutputError, check_target, make_staging, publish
 
 __all__ = ["OUTPUT_MARKER", "REPORT_NAME", "RESULTS_NAME", "OutputError", "run",
@@ -68,6 +70,10 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     from reedsim.report.html import build_html
 
     t_start = time.perf_counter() if t_start is None else t_start
+
+    def warnings():  # the stages' and the renders' (read when results.json is written)
+        return list(ctx.cache.warnings) if ctx.cache is not None else list(result.warnings)
+
     ctx.begin("report", 4 + (2 * len(VALVE_NAMES) + 5 if figures else 0))
     files = write_tables(result, folder)
     ctx.progress.step("tables")
@@ -78,11 +84,13 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     images = build_images(result, ctx) if figures else None
     files += [REPORT_NAME, RESULTS_NAME]
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
-                        total_seconds=time.perf_counter() - t_start)
+                        total_seconds=time.perf_counter() - t_start,
+                        cache_warnings=warnings())
     write_text(folder / REPORT_NAME, build_html(data, images))
     ctx.end("report")
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
-                        total_seconds=time.perf_counter() - t_start)
+                        total_seconds=time.perf_counter() - t_start,
+                        cache_warnings=warnings())
     write_results_json(folder / RESULTS_NAME, data)
     ctx.progress.step("results.json")
     return files
@@ -98,7 +106,7 @@ def build_images(result, ctx) -> dict:
         key = stage_key("render", modes=result.modes.keys[valve],
                         flow=result.flows.keys[valve], format=RENDER_FORMAT)
         pngs = ctx.cached("render", f"{valve} renders", key,
-                          lambda v=valve: _render_valve(result, v), dict)
+                          lambda v=valve: _render_valve(result, v), RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",
                                f"{valve} reed: mesh with port disk, seat land and clamp line "
                                "(off-axis view)"))
@@ -111,7 +119,8 @@ def build_images(result, ctx) -> dict:
             images["flow"].append((png, f"{valve} flow field at {lift * 1e3:.2f} mm",
                                    f"{valve}: flow field at lift {lift * 1e3:.2f} mm"))
     key = stage_key("flow-plots", flows=dict(result.flows.keys), format=RENDER_FORMAT)
-    images["flow"] += ctx.cached("render", "flow plots", key, lambda: _flow_plots(result), list)
+    images["flow"] += ctx.cached("render", "flow plots", key, lambda: _flow_plots(result),
+                                 FLOW_PLOTS)
     ctx.progress.step("flow plots")
     images["cycle"].append((plots.pv_diagram(result), "p-V diagram",
                             "cylinder pressure against volume, linear and log-log (compression "
@@ -138,6 +147,34 @@ def _flow_plots(result) -> list:
                     "planar flow sections at a few lifts with the free streamlines of the "
                     "potential solution (the jet boundaries, red)"))
     return out
+
+
+def _renders_from_plain(tree) -> dict:
+    out = {name: check_png(p.field(tree, name, "renders"), f"renders.{name}")
+           for name in ("mesh", "modes")}
+    if "fields" in tree:
+        out["fields"] = []
+        for i, item in enumerate(p.sequence(tree["fields"], "renders.fields")):
+            lift, blob = p.sequence(item, f"renders.fields[{i}]", length=2)
+            out["fields"].append((p.number(lift, f"renders.fields[{i}]"),
+                                  check_png(blob, f"renders.fields[{i}]")))
+    if set(tree) - {"mesh", "modes", "fields"}:
+        raise p.PlainDataError(f"renders: unexpected fields {sorted(set(tree))}")
+    return out
+
+
+def _flow_plots_from_plain(tree) -> list:
+    out = []
+    for i, item in enumerate(p.sequence(tree, "flow plots")):
+        blob, alt, caption = p.sequence(item, f"flow plots[{i}]", length=3)
+        out.append((check_png(blob, f"flow plots[{i}]"), p.string(alt, f"flow plots[{i}].alt"),
+                    p.string(caption, f"flow plots[{i}].caption")))
+    return out
+
+
+#: how the renders are cached: PNG bytes (checked by signature), lifts, captions
+RENDERS = Codec("report.renders", lambda value: value, _renders_from_plain)
+FLOW_PLOTS = Codec("report.flow_plots", lambda value: value, _flow_plots_from_plain)
 
 
 def _render_valve(result, valve: str) -> dict:

@@ -11,11 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+from reedcore import plain
 from reedcore.atomic import atomic_path, write_bytes
 from reedcore.atomic import write_text as write_atomic
 from reedcore.jsontools import jsonable
 from reedsim import __version__
 from reedsim.case.settings import VALVE_NAMES
+from reedsim.pipeline.cache import Codec
+from reedsim.pipeline.codecs import file_name
 from reedsim.report.text import cycle_traces_csv
 
 VERSION_PACKAGES = ("numpy", "scipy", "numba", "CoolProp", "scikit-fem", "gmsh", "meshio",
@@ -44,8 +47,12 @@ def route_summary(result, route: str) -> dict:
     return summary
 
 
-def results_dict(result, *, records, total_seconds: float, figures: bool, files) -> dict:
-    """Everything results.json holds (plain JSON types; NaN becomes null)."""
+def results_dict(result, *, records, total_seconds: float, figures: bool, files,
+                 cache_warnings=None) -> dict:
+    """Everything results.json holds (plain JSON types; NaN becomes null).
+
+    ``cache_warnings``: every cache warning of the run, the report's renders included
+    (default: those of the stages, ``result.warnings``)."""
     from reedsim.pipeline import PRIMARY_ROUTE, ROUTES
 
     case = result.case
@@ -71,7 +78,8 @@ def results_dict(result, *, records, total_seconds: float, figures: bool, files)
             "stages": [r.to_dict() for r in records],
             "cache_dir": result.cache_dir,
             "cache_enabled": result.cache_dir is not None,
-            "cache_warnings": list(result.warnings),
+            "cache_warnings": list(result.warnings if cache_warnings is None
+                                   else cache_warnings),
             "total_seconds": total_seconds,
             "figures": figures,
         },
@@ -175,12 +183,23 @@ def write_meshes(result, folder: Path, *, ctx=None) -> list[str]:
     for valve in VALVE_NAMES:
         key = stage_key("mesh-files", modes=result.modes.keys[valve], format=1)
         blobs = (ctx.cached("render", f"{valve} mesh files", key,
-                            lambda v=valve: _mesh_files(result, v), dict)
+                            lambda v=valve: _mesh_files(result, v), MESH_FILES)
                  if ctx is not None else _mesh_files(result, valve))
         for name, blob in blobs.items():
             _write_bytes(sub / name, blob)
             names.append(f"meshes/{name}")
     return names
+
+
+def _mesh_files_from_plain(tree) -> dict[str, bytes]:
+    if not isinstance(tree, dict) or not tree:
+        raise plain.PlainDataError("mesh files: expected a table of file names")
+    return {file_name(name, "mesh files"): plain.raw_bytes(blob, f"mesh files.{name}")
+            for name, blob in tree.items()}
+
+
+#: how the mesh files are cached: plain file names and their bytes
+MESH_FILES = Codec("report.mesh_files", lambda value: value, _mesh_files_from_plain)
 
 
 def _mesh_files(result, valve: str) -> dict[str, bytes]:

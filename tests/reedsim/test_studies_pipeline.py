@@ -85,7 +85,7 @@ def test_speed_sweep_reuses_the_stages_of_the_first_point(plate_case, tmp_path):
         assert s1[stage] == {"suction": "miss", "discharge": "miss"}, stage
         assert s2[stage] == {"suction": "hit", "discharge": "hit"}, stage
     # what was computed went to the shared folder: one FEM model per valve
-    assert len(list((tmp_path / "cache" / "modes").glob("*.pkl"))) == 2
+    assert len(list((tmp_path / "cache" / "modes").glob("*.npz"))) == 2
     # each point equals its cycle run alone on the pipeline's valves (reedsim cycle's model);
     # the peak stress is the cycle's own, from the plate FEM's modal stress (rom)
     for value, out in zip(param.values, table.outcomes, strict=True):
@@ -119,7 +119,7 @@ def test_thickness_sweep_computes_the_fem_of_each_geometry(plate_case, tmp_path)
     # the flow table is keyed by what the flow solve reads (port, reed width, land, stop,
     # backend: reedsim.pipeline.flow_stage), so a thicker reed reuses it
     assert second["flow"] == {"suction": "hit", "discharge": "hit"}
-    assert len(list((tmp_path / "cache" / "modes").glob("*.pkl"))) == 3
+    assert len(list((tmp_path / "cache" / "modes").glob("*.npz"))) == 3
     # a thicker plate is stiffer (D ~ h^3): it lifts less
     lifts = [o.row["suction_peak_lift_m"] for o in table.outcomes]
     assert lifts[0] > lifts[1]
@@ -161,8 +161,8 @@ def test_cli_sweep_cache_options(plate_case, tmp_path, capsys):
     assert main([*args, "--cache", str(folder), "--out", str(out)]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows[0]["status"] == "ok" and rows[0]["eer_btu_per_wh"] > 0
-    assert len(list((folder / "modes").glob("*.pkl"))) == 2
-    assert len(list((folder / "flow").glob("*.pkl"))) == 2
+    assert len(list((folder / "modes").glob("*.npz"))) == 2
+    assert len(list((folder / "flow").glob("*.npz"))) == 2
     rec = json.loads(next((out / "points").glob("*.json")).read_text())
     assert rec["provenance"]["route"] == "pipeline"
     ev.clear_memo()

@@ -111,4 +111,4 @@ def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["suction"]["flutter_oscillations"] >= 1
     assert 0 < out["eer_btu_per_wh"] < 10
-    assert any((tmp_path / "c").rglob("*.pkl"))      # stages were cached
+    assert any((tmp_path / "c").rglob("*.npz"))      # stages were cached

@@ -202,10 +202,58 @@ def _facet_indices(mesh, edges: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
-def mesh_reed(geometry: ReedGeometry, *, element_size_m: float, refined_size_m: float,
-              order: int = 1) -> ReedMesh:
-    """Mesh a reed planform with gmsh (see the module doc). Not thread-safe (gmsh is not)."""
+#: meshes estimated above this many triangles are refused (``max_triangles`` overrides)
+MAX_TRIANGLES = 400_000
+#: meshes estimated above this many triangles are announced (they take minutes)
+LARGE_MESH_TRIANGLES = 100_000
+
+
+def estimate_triangles(geometry: ReedGeometry, *, element_size_m: float,
+                       refined_size_m: float) -> int:
+    """Triangles gmsh will make, from the size field (module doc), within about 20 %.
+
+    ``2.3 (A / e^2 + L * 4 (1/r - 1/e))``: the area at size ``e`` plus the refined bands
+    (size growing linearly from ``r`` to ``e`` over ``4 (e - r)``) along the clamp edge and
+    both sides of each port and land circle, of total length ``L``; 2.3 triangles per
+    ``size^2`` (Delaunay triangles of that size). Measured on the default suction reed from
+    1 mm to 0.05 mm: 0.85 to 1.2 times the count gmsh makes.
+    """
+    e, r = element_size_m, refined_size_m
+    lines = geometry.clamp_length_m + sum(
+        2 * math.pi * (q.diameter_m + (q.diameter_m + 2 * q.seat_land_width_m))
+        for q in geometry.ports)
+    return int(2.3 * (geometry.area_m2 / e**2 + lines * 4.0 * (1.0 / r - 1.0 / e)))
+
+
+def check_mesh_settings(geometry: ReedGeometry, *, element_size_m: float,
+                        refined_size_m: float, order: int = 1,
+                        max_triangles: int = MAX_TRIANGLES) -> int:
+    """Every check :func:`mesh_reed` makes before it meshes (sizes, order, the estimated
+    triangle count against ``max_triangles``); returns the estimate."""
     _check_sizes(geometry, element_size_m, refined_size_m, order)
+    n = estimate_triangles(geometry, element_size_m=element_size_m,
+                           refined_size_m=refined_size_m)
+    if n > max_triangles:
+        raise GeometryError(
+            f"mesh element_size_m = {element_size_m!r} m, refined_size_m = {refined_size_m!r} m "
+            f"would give about {n} triangles on this reed, more than max_triangles = "
+            f"{max_triangles} (raise [<valve>.mesh] max_triangles to mesh it anyway)")
+    return n
+
+
+def mesh_reed(geometry: ReedGeometry, *, element_size_m: float, refined_size_m: float,
+              order: int = 1, max_triangles: int = MAX_TRIANGLES) -> ReedMesh:
+    """Mesh a reed planform with gmsh (see the module doc). Not thread-safe (gmsh is not).
+
+    Refuses a mesh estimated above ``max_triangles`` (:func:`estimate_triangles`) before it
+    starts; announces one above :data:`LARGE_MESH_TRIANGLES` (a warning: it takes minutes)."""
+    n = check_mesh_settings(geometry, element_size_m=element_size_m,
+                            refined_size_m=refined_size_m, order=order,
+                            max_triangles=max_triangles)
+    if n > LARGE_MESH_TRIANGLES:
+        logger.warning("meshing a large reed mesh: about %d triangles (element_size_m %g, "
+                       "refined_size_m %g); meshing and the plate FEM take minutes", n,
+                       element_size_m, refined_size_m)
     import gmsh
 
     gmsh.initialize(readConfigFiles=False, interruptible=False)

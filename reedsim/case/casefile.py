@@ -301,6 +301,12 @@ def _cross_check(data: dict, source: str, base_dir: Path) -> None:
     if op["condensing_temperature_k"] <= op["evaporating_temperature_k"]:
         raise _err(source, "operating_point.condensing_temperature_k",
                    "expected a condensing temperature above the evaporating temperature")
+    if op["liquid_temperature_k"] > op["condensing_temperature_k"]:
+        raise _err(source, "operating_point.liquid_temperature_k",
+                   f"{op['liquid_temperature_k']!r} K is above "
+                   f"operating_point.condensing_temperature_k ({op['condensing_temperature_k']!r}"
+                   " K): the 'liquid' would be vapour; expected a subcooled or saturated "
+                   "liquid (at most the condensing temperature)")
     if op["suction_temperature_k"] < op["evaporating_temperature_k"]:
         raise _err(source, "operating_point.suction_temperature_k",
                    "expected superheated suction gas (not below the evaporating temperature)")

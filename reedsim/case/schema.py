@@ -170,7 +170,9 @@ PORT = [
 MESH = [
     _f("element_size_m", "target triangle size away from clamp and port", 0.0005),
     _f("refined_size_m", "target size near the clamp line and the port edge", 0.00025),
-    _i("order", "triangle order (1 linear, 2 quadratic)", 1),
+    Key("order", int, 1, "triangle order (1 linear, 2 quadratic)", None, (1, 2)),
+    _i("max_triangles", "refuse a mesh estimated above this many triangles (a size slip such "
+       "as 0.01 mm would mesh for minutes); raise it to mesh finer", 400_000),
 ]
 
 FEM = [

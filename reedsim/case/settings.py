@@ -149,11 +149,14 @@ class MeshSettings(_Settings):
     element_size_m: float
     refined_size_m: float
     order: int
+    max_triangles: int = 400_000
+
+    _not_keyed = ("max_triangles",)  # a limit, not an input of the mesh
 
 
 def mesh_settings(case: Case, valve: str) -> MeshSettings:
     m = _section(case, valve).mesh
-    return MeshSettings(m.element_size_m, m.refined_size_m, m.order)
+    return MeshSettings(m.element_size_m, m.refined_size_m, m.order, m.max_triangles)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import sys
 import tempfile
 from pathlib import Path
@@ -10,6 +11,8 @@ from pathlib import Path
 from reedcore.atomic import write_text
 from reedcore.jsontools import jsonable
 from reedsim.case import Case, CaseError, load
+
+logger = logging.getLogger("reedsim.case")
 
 VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}
 
@@ -20,7 +23,20 @@ def add_case_argument(parser) -> None:
 
 
 def load_case(args) -> Case:
-    return load(args.case)
+    """The case of ``args.case`` (the default case if absent); its plausibility warnings
+    (:mod:`reedsim.case.plausibility`) are logged."""
+    case = load(args.case)
+    warn_implausible(case)
+    return case
+
+
+def warn_implausible(case: Case) -> list[str]:
+    from reedsim.case.plausibility import plausibility_warnings
+
+    messages = plausibility_warnings(case)
+    for message in messages:
+        logger.warning("%s: %s", case.source, message)
+    return messages
 
 
 def print_json(obj) -> None:

@@ -1,4 +1,10 @@
-"""``reedsim case show | check FILE``: print the default case; validate a case file."""
+"""``reedsim case show | check FILE``: print the default case; validate a case file.
+
+``check`` loads the case (every key, type and cross-key rule), runs every check a stage makes
+before it computes (:mod:`reedsim.pipeline.preflight`: mesh sizes and order, material, flow
+lifts, valve models, the rating point) and prints the plausibility warnings
+(:mod:`reedsim.case.plausibility`) on stderr; it exits 0 for a case every stage accepts.
+"""
 
 from __future__ import annotations
 
@@ -21,6 +27,12 @@ def run(args) -> int:
     if args.action == "show":
         sys.stdout.write(default_case_text())
         return 0
+    from reedsim.case.plausibility import plausibility_warnings
+    from reedsim.pipeline.preflight import preflight
+
     case = load(args.file)
+    preflight(case)  # every check the stages make before they compute
+    for message in plausibility_warnings(case):
+        sys.stderr.write(f"reedsim case check: warning: {message}\n")
     sys.stdout.write(f"{args.file}: valid case (hash {case.hash()[:12]})\n")
     return 0

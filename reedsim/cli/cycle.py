@@ -30,14 +30,17 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from reedsim.pipeline import build
+    from reedsim.pipeline.status import EXIT_NOT_PUMPING, cycle_status, not_pumping_message
     from rom.cycle import entitlement, simulate
 
     case = load_case(args)
     out = output_dir(args.out)
     result = simulate(build.cycle_inputs(case, **_stage_valves(case, args)))
-    ent = None if args.no_entitlement else entitlement(result)
     summary = result.summary()
+    status = cycle_status(summary)
+    ent = None if args.no_entitlement or not status.ok else entitlement(result)
     summary["entitlement"] = ent.flat() if ent else None
+    summary.update(status.to_dict())
     summary["case"] = case.source
     summary["case_hash"] = case.hash()
     if out is not None:
@@ -46,6 +49,9 @@ def run(args) -> int:
         print_json(summary)
     else:
         sys.stdout.write(cycle_summary_text(summary))
+    if not status.ok:
+        sys.stderr.write(not_pumping_message(NAME, status))
+        return EXIT_NOT_PUMPING
     return 0
 
 

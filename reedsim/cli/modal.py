@@ -10,6 +10,7 @@ static stiffnesses (point force and port pressure) beside ``k_1`` and ``k_1 / et
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from reedsim.cli._common import (
@@ -97,7 +98,29 @@ def _text(name: str, r: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _warnings(case, valve: str, model) -> list[str]:
+    """Modes the mesh does not resolve; a mesh too coarse for the reed."""
+    from reedsim.case.settings import geometry_settings, mesh_settings, modal_settings
+    from reedsim.pipeline import detail
+
+    mesh, material = mesh_settings(case, valve), modal_settings(case, valve)
+    thickness = geometry_settings(case, valve).thickness_m
+    out = detail.unresolved_modes(valve, model, element_size_m=mesh.element_size_m,
+                                  thickness_m=thickness,
+                                  youngs_modulus_pa=material.youngs_modulus_pa,
+                                  poisson_ratio=material.poisson_ratio,
+                                  density_kg_m3=material.density_kg_m3)
+    if model.fields is not None:  # the meshed reed's extent (a CAD reed has no case width)
+        points = model.fields.points_m
+        span = points.max(axis=0) - points.min(axis=0)
+        box = SimpleNamespace(free_length_m=float(span[0]), width_m=float(span[1]))
+        out += detail.coarse_mesh(valve, box, element_size_m=mesh.element_size_m)
+    return out
+
+
 def run(args) -> int:
+    import sys
+
     from fem.export import write_modes_vtu
 
     case = load_case(args)
@@ -107,6 +130,9 @@ def run(args) -> int:
     for valve, model in models.items():
         name = VALVE_CHOICES[valve]
         report[name] = _report(model)
+        report[name]["warnings"] = _warnings(case, valve, model)
+        for message in report[name]["warnings"]:
+            sys.stderr.write(f"reedsim modal: warning: {message}\n")
         if out is not None:
             report[name]["files"] = [str(write_modes_vtu(model, out / f"{name}_modes.vtu"))]
     print_report(report, _text, as_json=args.json)

@@ -59,6 +59,7 @@ def _open_log(path: str | None):
 def run(args) -> int:
     from reedsim import pipeline, report
     from reedsim.pipeline.cache import StageCache
+    from reedsim.pipeline.status import EXIT_NOT_PUMPING, cycle_status, not_pumping_message
 
     handler = _open_log(args.log)
     try:
@@ -79,4 +80,8 @@ def run(args) -> int:
         if handler is not None:
             logging.getLogger().removeHandler(handler)
             handler.close()
+    status = cycle_status(result.primary.summary())
+    if not status.ok:
+        sys.stderr.write(not_pumping_message(NAME, status))
+        return EXIT_NOT_PUMPING
     return 0

@@ -11,6 +11,7 @@ model is one builder function and one :func:`register_structure` call.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -43,6 +44,8 @@ __all__ = ["STRUCTURES", "VALVE_NAMES", "cycle_inputs", "cycle_inputs_from", "ga
 #: (modes, static stiffness at the port [N/m], stress per modal coordinate [Pa] or None)
 StructureBuilder = Callable[[ValveSettings, "StructuralModel | None"], tuple]
 STRUCTURES: dict[str, StructureBuilder] = {}
+
+logger = logging.getLogger(__name__)
 
 
 def register_structure(name: str, builder: StructureBuilder) -> StructureBuilder:
@@ -77,6 +80,10 @@ def _plate(vs: ValveSettings, structural=None):
                         "(run through the pipeline: reedsim run)")
     modes = modes_from_structural_model(structural, n_modes=vs.n_modes,
                                         damping_ratio=vs.damping_ratio)
+    from reedsim.pipeline.detail import dropped_modes
+
+    for message in dropped_modes(vs.name, vs.n_modes, structural):
+        logger.warning(message)
     return (modes, float(structural.static_stiffness_point_n_per_m),
             _plate_modal_stress(structural, vs.n_modes))
 

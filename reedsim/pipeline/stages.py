@@ -28,6 +28,7 @@ The report folder of ``reedsim run`` is written by :func:`reedsim.report.run`.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -52,6 +53,8 @@ __all__ = ["DEFAULT_COMPUTED_BACKEND", "PRIMARY_ROUTE", "ROUTES", "STAGES", "Cyc
            "PipelineError", "PipelineResult", "Valves", "case_valves", "compute", "cycle_stage",
            "entitlement_stage", "flow_stage", "geometry_stage", "mesh_stage", "modes_stage",
            "plate_models", "solve_flow", "valves_stage"]
+
+logger = logging.getLogger("reedsim.pipeline")
 
 ROUTES = ("computed", "analytic")
 PRIMARY_ROUTE = "computed"
@@ -146,7 +149,8 @@ def build_mesh(geometry: ReedGeometry, settings: cs.MeshSettings) -> ReedMesh:
     from geometry import mesh_reed
 
     return mesh_reed(geometry, element_size_m=settings.element_size_m,
-                     refined_size_m=settings.refined_size_m, order=settings.order)
+                     refined_size_m=settings.refined_size_m, order=settings.order,
+                     max_triangles=settings.max_triangles)
 
 
 def mesh_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None) -> Meshes:
@@ -157,6 +161,11 @@ def mesh_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
                          format=STAGE_FORMATS["mesh"]) for v, s in settings.items()}
     values = _per_valve(ctx, "mesh", keys,
                         lambda v: build_mesh(geometries.valves[v], settings[v]), codecs.MESH)
+    from reedsim.pipeline.detail import coarse_mesh
+
+    for v, s in settings.items():
+        for message in coarse_mesh(v, geometries.valves[v], element_size_m=s.element_size_m):
+            logger.warning(message)
     return Meshes(values, keys, geometries)
 
 
@@ -429,6 +438,8 @@ class PipelineResult:
     records: tuple[StageRecord, ...]
     warnings: tuple[str, ...] = ()
     cache_dir: str | None = None
+    #: requested model detail the result does not have (:mod:`reedsim.pipeline.detail`)
+    model_warnings: tuple[str, ...] = ()
 
     @property
     def primary(self) -> CycleResult:
@@ -452,6 +463,33 @@ def compute(case: Case, *, ctx: Context | None = None) -> PipelineResult:
         stage = STAGES[len(ctx.records)] if len(ctx.records) < len(STAGES) else "?"
         raise PipelineError(f"stage {stage} failed: {type(exc).__name__}: {exc}") from exc
     warnings = tuple(ctx.cache.warnings) if ctx.cache is not None else ()
+    model_warnings = tuple(model_detail_warnings(case, modes, valves))
+    for message in model_warnings:  # dropped modes and coarse meshes: logged by their stage
+        if "not resolved by the mesh" in message:
+            logger.warning(message)
     return PipelineResult(case, geometries, meshes, modes, flows, valves, cycles, entitlements,
                           tuple(ctx.records), warnings,
-                          str(ctx.cache.folder) if ctx.cache is not None else None)
+                          str(ctx.cache.folder) if ctx.cache is not None else None,
+                          model_warnings)
+
+
+def model_detail_warnings(case: Case, modes: Modes, valves: Valves) -> list[str]:
+    """Modes asked for but dropped, modes the mesh does not resolve, meshes too coarse for
+    the reed (:mod:`reedsim.pipeline.detail`), for the plate models of the computed route."""
+    from reedsim.pipeline import detail
+
+    out = []
+    for valve in VALVE_NAMES:
+        structural = modes.valves[valve]
+        geometry = modes.meshes.geometries.valves[valve]
+        requested = cs.valve_settings(valves.cases["computed"], valve).n_modes
+        mesh, material = cs.mesh_settings(case, valve), cs.modal_settings(case, valve)
+        out += detail.dropped_modes(valve, requested, structural)
+        out += detail.unresolved_modes(
+            valve, structural, element_size_m=mesh.element_size_m,
+            thickness_m=float(geometry.thickness_m),
+            youngs_modulus_pa=material.youngs_modulus_pa, poisson_ratio=material.poisson_ratio,
+            density_kg_m3=material.density_kg_m3,
+            modes=structural.port_mode_indices(requested))
+        out += detail.coarse_mesh(valve, geometry, element_size_m=mesh.element_size_m)
+    return out

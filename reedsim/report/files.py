@@ -54,6 +54,7 @@ def results_dict(result, *, records, total_seconds: float, figures: bool, files,
     ``cache_warnings``: every cache warning of the run, the report's renders included
     (default: those of the stages, ``result.warnings``)."""
     from reedsim.pipeline import PRIMARY_ROUTE, ROUTES
+    from reedsim.pipeline.status import cycle_status
 
     case = result.case
     routes = {}
@@ -63,7 +64,11 @@ def results_dict(result, *, records, total_seconds: float, figures: bool, files,
             "summary": route_summary(result, route),
             "entitlement": result.entitlements.values[route].values,
         }
+        routes[route].update(cycle_status(routes[route]["summary"]).to_dict())
     out = {
+        "status": routes[PRIMARY_ROUTE]["status"],
+        "status_reason": routes[PRIMARY_ROUTE]["status_reason"],
+        "model_warnings": list(getattr(result, "model_warnings", ())),
         "reedsim_version": __version__,
         "case": case.source,
         "case_hash": case.hash(),

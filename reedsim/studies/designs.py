@@ -35,6 +35,8 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 BDC_DEG = 180.0
+#: the keys of a study file's [study] table
+STUDY_KEYS = ("case", "title")
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,14 @@ def load_study(path: str | Path) -> StudyFile:
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise StudyError(f"{path}: cannot read study file ({exc})") from None
     head = raw.get("study", {})
+    if not isinstance(head, dict):
+        raise StudyError(f"{path}: [study]: expected a table (title, case)")
+    for key, value in head.items():
+        if key not in STUDY_KEYS:
+            raise StudyError(f"{path}: study.{key}: unknown key (known keys: "
+                             f"{', '.join(STUDY_KEYS)})")
+        if not isinstance(value, str):
+            raise StudyError(f"{path}: study.{key}: expected a string, got {value!r}")
     designs = raw.get("designs")
     if not isinstance(designs, dict) or len(designs) < 2:
         raise StudyError(f"{path}: [designs]: expected at least two designs (the first is "

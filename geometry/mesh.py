@@ -210,19 +210,18 @@ LARGE_MESH_TRIANGLES = 100_000
 
 def estimate_triangles(geometry: ReedGeometry, *, element_size_m: float,
                        refined_size_m: float) -> int:
-    """Triangles gmsh will make, from the size field (module doc), within about 20 %.
+    """Triangles gmsh will make, from the size field (module doc), within about 25 %.
 
-    ``2.3 (A / e^2 + L * 4 (1/r - 1/e))``: the area at size ``e`` plus the refined bands
-    (size growing linearly from ``r`` to ``e`` over ``4 (e - r)``) along the clamp edge and
-    both sides of each port and land circle, of total length ``L``; 2.3 triangles per
-    ``size^2`` (Delaunay triangles of that size). Measured on the default suction reed from
-    1 mm to 0.05 mm: 0.85 to 1.2 times the count gmsh makes.
+    ``2.26 A / e^2 + 13.5 L (1/r - 1/e)``: the area at size ``e`` plus the refined bands (size
+    growing linearly from ``r`` to ``e``) along the clamp edge and each port and land circle,
+    of total length ``L``. Coefficients fitted to gmsh's counts on the default suction reed
+    for sizes from 2 mm to 0.05 mm (six meshes): 0.83 to 1.25 times the count gmsh makes.
     """
     e, r = element_size_m, refined_size_m
     lines = geometry.clamp_length_m + sum(
-        2 * math.pi * (q.diameter_m + (q.diameter_m + 2 * q.seat_land_width_m))
+        math.pi * (q.diameter_m + (q.diameter_m + 2 * q.seat_land_width_m))
         for q in geometry.ports)
-    return int(2.3 * (geometry.area_m2 / e**2 + lines * 4.0 * (1.0 / r - 1.0 / e)))
+    return int(2.26 * geometry.area_m2 / e**2 + 13.5 * lines * (1.0 / r - 1.0 / e))
 
 
 def check_mesh_settings(geometry: ReedGeometry, *, element_size_m: float,

@@ -481,6 +481,10 @@ class RigSettings(_Settings):
     identified_modal_mass_kg: float | None
 
 
+#: most trace samples a rig simulation may keep (duration_s * sample_rate_hz): 100 s at
+#: 20 kHz, about 0.2 GB of traces
+MAX_RIG_SAMPLES = 2e6
+
 #: rig settings a command-line flag may override
 RIG_OVERRIDES = ("valve", "supply_pressure_pa", "pulse_frequency_hz", "slots",
                  "manifold_volume_m3", "duration_s")
@@ -497,4 +501,11 @@ def rig_settings(case: Case, *, constant: bool = False, **overrides) -> RigSetti
     changes = {k: v for k, v in overrides.items() if v is not None}
     if constant:
         changes["disc"] = "open"
-    return replace(settings, **changes)
+    settings = replace(settings, **changes)
+    samples = settings.duration_s * settings.sample_rate_hz
+    if not samples <= MAX_RIG_SAMPLES:
+        raise CaseError(f"{case.source}: rig: duration_s = {settings.duration_s:g} s at "
+                        f"sample_rate_hz = {settings.sample_rate_hz:g} Hz is {samples:.3g} "
+                        f"samples, more than {MAX_RIG_SAMPLES:.0e} (lower the duration "
+                        "(--duration-s) or [rig] sample_rate_hz)")
+    return settings

@@ -4,7 +4,9 @@ Subcommands live one per module in this package (``reedsim/cli/<command>.py``, e
 ``NAME``, ``HELP``, ``add_arguments`` and ``run``) and are discovered at start-up, so a new
 command touches one file; modules whose name starts with ``_`` are helpers. Errors raised on
 purpose (:class:`ReedsimError`) become a one-line message on stderr and exit code 2; no
-traceback.
+traceback. A run that finishes but whose compressor does not pump exits 3
+(:mod:`reedsim.pipeline.status`). Anything else is a bug: a last-resort handler prints one line
+(the command, the error, where to report it) and exits 1; ``-v`` adds the traceback.
 """
 
 from __future__ import annotations
@@ -14,11 +16,16 @@ import importlib
 import logging
 import pkgutil
 import sys
+from pathlib import Path
 
 from reedcore.errors import ReedsimError
 from reedsim import __version__
 
 EXIT_USAGE = 2
+EXIT_INTERNAL = 1
+#: where an internal error is to be reported (printed by the last-resort handler)
+REPORT_TO = ("the reedsim maintainers (the lead engineer's issue tracker: `issues`), with the "
+             "command line, the case file and the output of the same command with -v")
 
 
 def _command_modules():
@@ -62,6 +69,26 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("reedsim: interrupted\n")
         return 130
+    except MemoryError:
+        sys.stderr.write(f"reedsim {args.command}: error: out of memory (a case or option "
+                         "asks for more samples, lifts or triangles than this machine holds)\n")
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 - the last resort: one line, never a traceback
+        return _internal_error(args, exc)
+
+
+def _internal_error(args, exc: BaseException) -> int:
+    """One line for an unexpected exception (a bug); the traceback only with ``-v``."""
+    import traceback
+
+    where = traceback.extract_tb(exc.__traceback__)
+    place = f" at {Path(where[-1].filename).name}:{where[-1].lineno}" if where else ""
+    text = " ".join(str(exc).split()) or "(no message)"
+    sys.stderr.write(f"reedsim {args.command}: internal error: {type(exc).__name__}: "
+                     f"{text[:300]}{place}; please report it to {REPORT_TO}\n")
+    if getattr(args, "verbose", False):
+        traceback.print_exception(exc, file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -69,8 +69,16 @@ def output_dir(path: str | None) -> Path | None:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write a text file via a temporary file and a rename: never half-written."""
-    write_text(path, text)
+    """Write a text file via a temporary file and a rename: never half-written. A folder in
+    the way or an unwritable place is a clear error naming the path."""
+    path = Path(path)
+    if path.is_dir():
+        raise CaseError(f"{path}: is a folder; expected a file name (e.g. "
+                        f"{path / 'fragment.toml'})")
+    try:
+        write_text(path, text)
+    except OSError as exc:
+        raise CaseError(f"{path}: cannot write the file ({exc.strerror or exc})") from None
 
 
 def save_figure(fig, path: Path) -> None:

@@ -137,6 +137,7 @@ def _simulate(args) -> int:
     from rom.rig import SlottedDisc, oscillation_metrics, pulse_metrics, simulate_rig
 
     case = load_case(args)
+    _check_flags(case, args)
     out = output_dir(args.out)
     inputs = rig_inputs(case, valve=args.valve, supply_pressure_pa=args.supply_pressure_pa,
                         pulse_frequency_hz=args.pulse_frequency_hz, slots=args.slots,
@@ -160,6 +161,27 @@ def _simulate(args) -> int:
     else:
         sys.stdout.write(_simulate_text(summary))
     return 0
+
+
+#: flags of ``rig simulate`` and the [rig] keys they override (validated as those keys)
+FLAG_KEYS = {"supply_pressure_pa": "--supply-pressure-pa",
+             "pulse_frequency_hz": "--pulse-frequency-hz", "slots": "--slots",
+             "manifold_volume_m3": "--manifold-volume-m3", "duration_s": "--duration-s"}
+
+
+def _check_flags(case: Case, args) -> None:
+    """Each override passes the check of the [rig] key it replaces (finite, sign, type)."""
+    from reedsim.case import CaseError
+
+    for key, flag in FLAG_KEYS.items():
+        value = getattr(args, key)
+        if value is None:
+            continue
+        try:
+            case.replace({f"rig.{key}": value})
+        except CaseError as exc:
+            reason = str(exc).rsplit(f"rig.{key}: ", 1)[-1]
+            raise CaseError(f"{flag} {value!r}: {reason}") from None
 
 
 def _simulate_text(s: dict) -> str:

@@ -260,3 +260,48 @@ def test_triangle_estimate_and_refusal():
     # the override named in the message lets it through (only checked here, not meshed)
     assert check_mesh_settings(geometry, element_size_m=1e-5, refined_size_m=1e-5,
                                max_triangles=10**7) > 400_000
+
+
+# --- items 9, 10, 12: no tracebacks, no unbounded output -------------------------------------
+
+def test_rig_identify_out_given_a_folder_is_a_clear_error(tmp_path, capsys):
+    from tests.reedsim.test_fuzz_cli import write_decay
+
+    data = write_decay(tmp_path / "decay.csv")
+    folder = tmp_path / "out"
+    folder.mkdir()
+    code = main(["rig", "identify", str(data), "--kind", "decay", "--out", str(folder)])
+    err = capsys.readouterr().err
+    assert code == 2 and "is a folder; expected a file name" in err and str(folder) in err
+    assert main(["rig", "identify", str(data), "--kind", "decay", "--out",
+                 str(folder / "fragment.toml")]) == 0
+    assert "[rig]" in (folder / "fragment.toml").read_text()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--duration-s", "1e6"], "2e+10 samples, more than 2e+06"),
+    (["--pulse-frequency-hz", "inf"], "--pulse-frequency-hz inf: expected a finite number"),
+    (["--pulse-frequency-hz", "nan"], "--pulse-frequency-hz nan: expected a finite number"),
+    (["--supply-pressure-pa", "-5"], "--supply-pressure-pa -5.0: expected a number >= 0"),
+    (["--slots", "0"], "--slots 0: expected a number > 0"),
+])
+def test_rig_simulate_refuses_unbounded_or_impossible_flags(capsys, argv, words):
+    code = main(["rig", "simulate", *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_last_resort_handler_one_line_and_traceback_with_v(monkeypatch, capsys):
+    import reedsim.cli.case as case_command
+
+    def broken(args):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(case_command, "run", broken)
+    assert main(["case", "show"]) == 1
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert err.startswith("reedsim case: internal error: ZeroDivisionError: float division")
+    assert "please report it" in err
+    assert main(["-v", "case", "show"]) == 1
+    assert "Traceback (most recent call last)" in capsys.readouterr().err

@@ -34,6 +34,9 @@ def add_arguments(parser) -> None:
                              "~/.cache/reedsim/stages)")
     parser.add_argument("--no-figures", action="store_true",
                         help="numeric report only (no rendering, no plots)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the output folder even if it holds files reedsim did "
+                             "not write (they are deleted)")
 
 
 def _open_log(path: str | None):
@@ -68,7 +71,7 @@ def run(args) -> int:
         progress = pipeline.NullProgress() if args.quiet else StageProgress()
         t0 = time.perf_counter()
         result = report.run(case, args.out, cache=cache, progress=progress,
-                              figures=not args.no_figures)
+                            figures=not args.no_figures, overwrite=args.overwrite)
         if not args.quiet:
             s = result.primary.summary()
             sys.stdout.write(

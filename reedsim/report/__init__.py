@@ -22,7 +22,14 @@ from reedsim.case.settings import VALVE_NAMES
 from reedsim.pipeline import Context, NullProgress, PipelineResult, compute
 from reedsim.pipeline.cache import Codec, StageCache, stage_key
 from reedsim.pipeline.codecs import png as check_png
-from reedsim.report.publish import OUTPUT_MARKER, OutputError, check_target, make_staging, publish
+from reedsim.report.publish import (
+    OUTPUT_MARKER,
+    OutputError,
+    check_target,
+    make_staging,
+    publish,
+    write_manifest,
+)
 
 __all__ = ["OUTPUT_MARKER", "REPORT_NAME", "RESULTS_NAME", "OutputError", "run",
            "write_outputs"]
@@ -34,22 +41,23 @@ RESULTS_NAME = "results.json"
 
 
 def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
-        progress=None, figures: bool = True) -> PipelineResult:
+        progress=None, figures: bool = True, overwrite: bool = False) -> PipelineResult:
     """Run the pipeline and write the report folder ``out_dir`` (all or nothing).
 
     Everything is written into a staging folder beside ``out_dir`` which then replaces it
-    with a rename; on any error the staging folder is removed and ``out_dir`` is untouched.
-    An existing ``out_dir`` must be empty or an earlier reedsim output.
+    (:mod:`reedsim.report.publish`); on any error the staging folder is removed and
+    ``out_dir`` is untouched. An existing ``out_dir`` must be empty or an earlier reedsim
+    output holding only the files of its manifest, unless ``overwrite``.
     """
     t_start = time.perf_counter()
     out = Path(out_dir).absolute()
-    check_target(out)
+    check_target(out, overwrite=overwrite)
     staging = make_staging(out)
     ctx = Context(cache=cache, progress=progress or NullProgress())
     try:
         result = compute(case, ctx=ctx)
         write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start)
-        (staging / OUTPUT_MARKER).write_text(f"reedsim {__version__}\n", encoding="utf-8")
+        write_manifest(staging, __version__)
         publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

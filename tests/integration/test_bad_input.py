@@ -39,7 +39,20 @@ def _setup_foreign_folder(tmp: Path):
     return write_case(tmp / "case.toml"), out, "not an earlier reedsim run output"
 
 
+def _setup_users_file_in_earlier_output(tmp: Path):
+    """An earlier reedsim output (manifest) to which the user added NOTES.txt (issue 17)."""
+    import json
+
+    out = tmp / "out"
+    out.mkdir()
+    (out / "report.html").write_text("earlier\n")
+    (out / ".reedsim-run").write_text(json.dumps({"reedsim": "x", "files": ["report.html"]}))
+    (out / "NOTES.txt").write_text("my notes\n")
+    return write_case(tmp / "case.toml"), out, "NOTES.txt); move them away"
+
+
 CASES = {"missing CAD file": _setup_missing_cad, "broken CAD file": _setup_broken_cad,
+         "user's file in an earlier output": _setup_users_file_in_earlier_output,
          "invalid case": _setup_invalid_case, "unwritable output folder": _setup_unwritable_out,
          "foreign output folder": _setup_foreign_folder}
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import pytest
 
@@ -216,7 +217,12 @@ def test_modal_warns_about_modes_the_mesh_cannot_resolve(tmp_path, capsys):
     assert data["warnings"] and "not resolved by the mesh" in data["warnings"][0]
     assert "not resolved by the mesh" in captured.err
     assert main(["modal", str(path), "--valve", "suction", "--modes", "4", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["suction_valve"]["warnings"] == []
+    data = json.loads(capsys.readouterr().out)
+    assert list(data) == ["suction_valve"] and data["suction_valve"]["warnings"] == []
+    # item 17: the docs say what the JSON nests under
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
+    assert '`{"suction_valve": {...}, "discharge_valve": {...}}`' in docs
+    assert "`{<valve>: {...}}`" not in docs
 
 
 def test_coarse_mesh_is_reported():

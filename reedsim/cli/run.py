@@ -1,5 +1,5 @@
 """``reedsim run [CASE] [--out DIR] [--quiet] [--log FILE] [--no-cache] [--cache DIR]
-[--no-figures]``: the whole chain, CAD (or parameters) to EER, with a report.
+[--no-figures] [--overwrite]``: the whole chain, CAD (or parameters) to EER, with a report.
 
 Parses, loads the case and calls :func:`reedsim.report.run`; shows one progress bar per
 stage with its elapsed time on stderr, then a short summary on stdout.

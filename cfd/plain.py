@@ -20,13 +20,13 @@ CELL_NODES = {"triangle": 3, "quad": 4, "triangle6": 6, "quad9": 9, "line": 2}
 
 
 def _info_value(value, where):
-    if value is None or isinstance(value, bool | int | float | str):
+    if value is None or isinstance(value, bool | int | float | str | np.ndarray):
         return value
     if isinstance(value, list):
         return [_info_value(v, f"{where}[{i}]") for i, v in enumerate(value)]
     if isinstance(value, dict):
         return {str(k): _info_value(v, f"{where}.{k}") for k, v in value.items()}
-    raise p.PlainDataError(f"{where}: expected a number, string or list, "
+    raise p.PlainDataError(f"{where}: expected a number, string, list or array, "
                            f"got {type(value).__name__}")
 
 

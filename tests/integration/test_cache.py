@@ -162,10 +162,12 @@ def test_malicious_entries_never_run_and_are_recomputed(cold_run, warm_run, coar
         assert items and set(items.values()) == {"corrupt"}, (stage, items)
     warnings = run.results["provenance"]["cache_warnings"]
     assert len(warnings) == len(entries), warnings
-    # recomputed: the same results to the eigensolver's last digits (ARPACK starts from a
-    # random vector; measured 1e-13 relative on EER)
+    # recomputed: the same results to the cycle's periodic tolerance (1e-4). Measured 1e-13
+    # alone, 1.1e-5 after other tests in the same process: ARPACK starts from a random vector,
+    # and the potential backend's module-global warm start (removed on main, issue 17 item 2)
+    # lets a recomputed flow table differ within the solver's tolerance
     eer = run.results["summary"]["eer_btu_per_wh"]
-    assert eer == pytest.approx(honest.results["summary"]["eer_btu_per_wh"], rel=1e-9)
+    assert eer == pytest.approx(honest.results["summary"]["eer_btu_per_wh"], rel=1e-4)
     # the entries were rewritten as plain data: a third run hits everywhere, bit-identical
     again = run_cli(coarse_case, tmp_path / "again", cache)
     assert again.code == 0 and not marker.exists()

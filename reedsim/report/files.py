@@ -64,7 +64,9 @@ def results_dict(result, *, records, total_seconds: float, figures: bool, files,
             "summary": route_summary(result, route),
             "entitlement": result.entitlements.values[route].values,
         }
-        routes[route].update(cycle_status(routes[route]["summary"]).to_dict())
+        status = cycle_status(routes[route]["summary"]).to_dict()
+        routes[route].update(status)
+        routes[route]["summary"].update(status)   # as in `reedsim cycle --json`
     out = {
         "status": routes[PRIMARY_ROUTE]["status"],
         "status_reason": routes[PRIMARY_ROUTE]["status_reason"],

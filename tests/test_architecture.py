@@ -37,7 +37,7 @@ def test_import_layers_hold():
 
 #: case sections read as attributes (``case.suction_valve``, ``getattr(case, ...)``)
 _CASE_READ = re.compile(r"\bcase\.(suction_valve|discharge_valve|operating_point|compressor|"
-                        r"cylinder|suction_heating|suction_line|discharge_line|solver|rig)\b"
+                        r"cylinder|suction_heating|suction_line|discharge_line|solver|rig|rating)\b"
                         r"|getattr\(\s*case\s*,")
 
 
@@ -79,3 +79,27 @@ def test_the_contracts_are_cited_by_their_path():
            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
            if re.search(r"(?<![/\w])INTERFACES\.md", line)]
     assert not bad, "cite docs/interfaces.md instead of INTERFACES.md: " + ", ".join(bad)
+
+
+def test_no_copied_block_of_six_lines():
+    """pylint's duplicate-code check over the sources: no block of 6 or more identical lines
+    (imports, signatures, docstrings and comments aside) stands in two places."""
+    run = subprocess.run(
+        [sys.executable, "-m", "pylint", "--disable=all", "--enable=duplicate-code",
+         "--min-similarity-lines=6", "--ignore-imports=yes", "--ignore-signatures=yes",
+         "--ignore-docstrings=yes", "--ignore-comments=yes", "--score=no", *SOURCES],
+        cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert "No module named pylint" not in run.stderr, "install the test extras"
+    assert run.returncode == 0, run.stdout[-4000:]
+
+
+def test_the_schema_offers_every_registered_backend_and_structure():
+    """A new backend or structure kind is one module plus one registration: the case schema
+    lists the registered names (and nothing else), so the two cannot drift apart."""
+    from cfd.registry import BACKENDS, get_backend
+    from reedsim.case.schema import FLOW_BACKENDS, STRUCTURE_KINDS
+    from reedsim.pipeline.build import STRUCTURES
+
+    get_backend(FLOW_BACKENDS[0])  # loads the built-in backends
+    assert set(FLOW_BACKENDS) == set(BACKENDS)
+    assert set(STRUCTURE_KINDS) == set(STRUCTURES)

@@ -155,7 +155,8 @@ def test_case_check_and_the_cycle_agree_on_a_saturated_suction_state(tmp_path, c
     from reedsim.case.settings import gas_settings
     from reedsim.pipeline.build import gas_model_from
 
-    text = _default(**{r"^suction_temperature_k = 305.35": "suction_temperature_k = 249.85"})
+    text = _default(**{r"^suction_temperature_k = 305.35": "suction_temperature_k = 249.85",
+                       r'^convention = "ashrae_lbp"': 'convention = "custom"'})
     code, err = _check(tmp_path, capsys, text)
     case = casemod.from_text(text)
     try:

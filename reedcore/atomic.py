@@ -29,7 +29,7 @@ def atomic_path(target: str | Path, *, suffix: str | None = None) -> Iterator[Pa
         yield Path(tmp)
         _fsync_file(tmp)
         os.replace(tmp, target)
-        _fsync_folder(target.parent)
+        sync_folder(target.parent)
     finally:
         Path(tmp).unlink(missing_ok=True)
 
@@ -39,8 +39,9 @@ def _fsync_file(path) -> None:
         os.fsync(handle.fileno())
 
 
-def _fsync_folder(folder: Path) -> None:
-    """Make the rename durable (POSIX); a no-op where folders cannot be opened (Windows)."""
+def sync_folder(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (POSIX); a no-op where folders cannot be opened
+    (Windows)."""
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:

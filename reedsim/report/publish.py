@@ -31,6 +31,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from reedcore.atomic import sync_folder
 from reedcore.errors import ReedsimError
 
 logger = logging.getLogger(__name__)
@@ -163,19 +164,6 @@ def _normal_permissions(folder: Path) -> None:
         path.chmod((0o777 if path.is_dir() else 0o666) & ~mask)
 
 
-def _sync_folder(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def exchange(a: Path, b: Path) -> bool:
     """Swap two paths in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); ``False``
     where the call is not available (other systems, old kernels or file systems)."""
@@ -198,7 +186,7 @@ def publish(staging: Path, out: Path) -> None:
     """Put the finished ``staging`` folder at ``out`` (replacing an earlier output) in one
     atomic step where the system allows it (module doc)."""
     _normal_permissions(staging)
-    _sync_folder(staging)
+    sync_folder(staging)
     try:
         if not out.exists():
             os.replace(staging, out)
@@ -209,7 +197,7 @@ def publish(staging: Path, out: Path) -> None:
     except OSError as exc:
         raise OutputError(f"--out {out}: cannot move the results in place ({exc.strerror})") \
             from None
-    _sync_folder(out.parent)
+    sync_folder(out.parent)
 
 
 def _publish_two_renames(staging: Path, out: Path) -> None:

@@ -301,6 +301,13 @@ def _cross_check(data: dict, source: str, base_dir: Path) -> None:
     if op["condensing_temperature_k"] <= op["evaporating_temperature_k"]:
         raise _err(source, "operating_point.condensing_temperature_k",
                    "expected a condensing temperature above the evaporating temperature")
+    liquid = op.get("liquid_temperature_k")
+    if liquid is not None and liquid > op["condensing_temperature_k"]:
+        raise _err(source, "operating_point.liquid_temperature_k",
+                   f"{liquid!r} K is above "
+                   f"operating_point.condensing_temperature_k ({op['condensing_temperature_k']!r}"
+                   " K): the 'liquid' would be vapour; expected a subcooled or saturated "
+                   "liquid (at most the condensing temperature)")
     if (op.get("suction_temperature_k") is not None
             and op["suction_temperature_k"] < op["evaporating_temperature_k"]):
         raise _err(source, "operating_point.suction_temperature_k",

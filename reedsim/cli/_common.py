@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import sys
 import tempfile
 from pathlib import Path
@@ -10,6 +11,8 @@ from pathlib import Path
 from reedcore.atomic import write_text
 from reedcore.jsontools import jsonable
 from reedsim.case import Case, CaseError, load
+
+logger = logging.getLogger("reedsim.case")
 
 VALVE_CHOICES = {"suction": "suction_valve", "discharge": "discharge_valve"}
 
@@ -20,7 +23,20 @@ def add_case_argument(parser) -> None:
 
 
 def load_case(args) -> Case:
-    return load(args.case)
+    """The case of ``args.case`` (the default case if absent); its plausibility warnings
+    (:mod:`reedsim.case.plausibility`) are logged."""
+    case = load(args.case)
+    warn_implausible(case)
+    return case
+
+
+def warn_implausible(case: Case) -> list[str]:
+    from reedsim.case.plausibility import plausibility_warnings
+
+    messages = plausibility_warnings(case)
+    for message in messages:
+        logger.warning("%s: %s", case.source, message)
+    return messages
 
 
 def print_json(obj) -> None:
@@ -53,8 +69,16 @@ def output_dir(path: str | None) -> Path | None:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write a text file via a temporary file and a rename: never half-written."""
-    write_text(path, text)
+    """Write a text file via a temporary file and a rename: never half-written. A folder in
+    the way or an unwritable place is a clear error naming the path."""
+    path = Path(path)
+    if path.is_dir():
+        raise CaseError(f"{path}: is a folder; expected a file name (e.g. "
+                        f"{path / 'fragment.toml'})")
+    try:
+        write_text(path, text)
+    except OSError as exc:
+        raise CaseError(f"{path}: cannot write the file ({exc.strerror or exc})") from None
 
 
 def save_figure(fig, path: Path) -> None:

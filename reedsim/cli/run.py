@@ -1,5 +1,5 @@
 """``reedsim run [CASE] [--out DIR] [--quiet] [--log FILE] [--no-cache] [--cache DIR]
-[--no-figures]``: the whole chain, CAD (or parameters) to EER, with a report.
+[--no-figures] [--overwrite]``: the whole chain, CAD (or parameters) to EER, with a report.
 
 Parses, loads the case and calls :func:`reedsim.report.run`; shows one progress bar per
 stage with its elapsed time on stderr, then a short summary on stdout.
@@ -34,6 +34,9 @@ def add_arguments(parser) -> None:
                              "~/.cache/reedsim/stages)")
     parser.add_argument("--no-figures", action="store_true",
                         help="numeric report only (no rendering, no plots)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the output folder even if it holds files reedsim did "
+                             "not write (they are deleted)")
 
 
 def _open_log(path: str | None):
@@ -59,6 +62,7 @@ def _open_log(path: str | None):
 def run(args) -> int:
     from reedsim import pipeline, report
     from reedsim.pipeline.cache import StageCache
+    from reedsim.pipeline.status import EXIT_NOT_PUMPING, cycle_status, not_pumping_message
 
     handler = _open_log(args.log)
     try:
@@ -67,7 +71,7 @@ def run(args) -> int:
         progress = pipeline.NullProgress() if args.quiet else StageProgress()
         t0 = time.perf_counter()
         result = report.run(case, args.out, cache=cache, progress=progress,
-                              figures=not args.no_figures)
+                            figures=not args.no_figures, overwrite=args.overwrite)
         if not args.quiet:
             s = result.primary.summary()
             sys.stdout.write(
@@ -79,4 +83,8 @@ def run(args) -> int:
         if handler is not None:
             logging.getLogger().removeHandler(handler)
             handler.close()
+    status = cycle_status(result.primary.summary())
+    if not status.ok:
+        sys.stderr.write(not_pumping_message(NAME, status))
+        return EXIT_NOT_PUMPING
     return 0

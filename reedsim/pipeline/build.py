@@ -11,6 +11,7 @@ builder in :mod:`rom.structures`, and :data:`STRUCTURES` here says which setting
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import asdict
 from typing import TYPE_CHECKING
@@ -45,6 +46,8 @@ __all__ = ["STRUCTURES", "VALVE_NAMES", "cycle_inputs", "cycle_inputs_from", "ga
 StructureArguments = Callable[[ValveSettings, "StructuralModel | None"], dict]
 STRUCTURES: dict[str, StructureArguments] = {}
 
+logger = logging.getLogger(__name__)
+
 
 def register_structure(name: str, arguments: StructureArguments) -> StructureArguments:
     """Say how the settings feed the rom builder of structure kind ``name`` (registered with
@@ -74,6 +77,10 @@ def _plate(vs: ValveSettings, structural=None) -> dict:
     if structural is None:
         raise CaseError(f"{vs.name}_valve.structure = 'plate' needs the plate FEM result "
                         "(run through the pipeline: reedsim run)")
+    from reedsim.pipeline.detail import dropped_modes
+
+    for message in dropped_modes(vs.name, vs.n_modes, structural):
+        logger.warning(message)
     return dict(structural_model=structural, n_modes=vs.n_modes,
                 damping_ratio=vs.damping_ratio)
 

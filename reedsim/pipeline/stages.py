@@ -28,6 +28,7 @@ The report folder of ``reedsim run`` is written by :func:`reedsim.report.run`.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -36,7 +37,8 @@ from reedcore.errors import ReedsimError
 from reedsim.case import Case
 from reedsim.case import settings as cs
 from reedsim.case.settings import DEFAULT_COMPUTED_BACKEND, VALVE_NAMES
-from reedsim.pipeline.cache import stage_key
+from reedsim.pipeline import codecs
+from reedsim.pipeline.cache import Codec, stage_key
 from reedsim.pipeline.context import Context, StageRecord
 
 if TYPE_CHECKING:
@@ -51,6 +53,8 @@ __all__ = ["DEFAULT_COMPUTED_BACKEND", "PRIMARY_ROUTE", "ROUTES", "STAGES", "Cyc
            "PipelineError", "PipelineResult", "Valves", "case_valves", "compute", "cycle_stage",
            "entitlement_stage", "flow_stage", "geometry_stage", "mesh_stage", "modes_stage",
            "plate_models", "solve_flow", "valves_stage"]
+
+logger = logging.getLogger("reedsim.pipeline")
 
 ROUTES = ("computed", "analytic")
 PRIMARY_ROUTE = "computed"
@@ -67,7 +71,7 @@ class PipelineError(ReedsimError, RuntimeError):
 
 
 def _per_valve(ctx: Context, stage: str, keys: Mapping[str, str],
-               compute: Callable[[str], object], kind, *,
+               compute: Callable[[str], object], codec: Codec, *,
                steps: Callable[[str], int] | None = None):
     """The cached loop of a per-valve stage: ``{valve: result}`` for the valves of ``keys``,
     between the stage's start and end records.
@@ -77,7 +81,7 @@ def _per_valve(ctx: Context, stage: str, keys: Mapping[str, str],
     ctx.begin(stage, len(keys) if steps is None else sum(steps(v) for v in keys))
     values = {}
     for valve, key in keys.items():
-        values[valve] = ctx.cached(stage, valve, key, lambda v=valve: compute(v), kind)
+        values[valve] = ctx.cached(stage, valve, key, lambda v=valve: compute(v), codec)
         if steps is None:
             ctx.progress.step(valve)
         elif ctx.state(valve) == "hit":
@@ -126,13 +130,11 @@ def build_geometry(settings: cs.GeometrySettings) -> ReedGeometry:
 def geometry_stage(case: Case, *, ctx: Context | None = None,
                    valves: tuple[str, ...] = VALVE_NAMES) -> Geometries:
     """Reed planform, port and stop of each valve, from parameters or the CAD file."""
-    from geometry import ReedGeometry
-
     ctx = ctx or Context()
     settings = {v: cs.geometry_settings(case, v) for v in valves}
     keys = {v: geometry_key(s) for v, s in settings.items()}
     values = _per_valve(ctx, "geometry", keys, lambda v: build_geometry(settings[v]),
-                        ReedGeometry)
+                        codecs.GEOMETRY)
     return Geometries(values, keys)
 
 
@@ -147,19 +149,23 @@ def build_mesh(geometry: ReedGeometry, settings: cs.MeshSettings) -> ReedMesh:
     from geometry import mesh_reed
 
     return mesh_reed(geometry, element_size_m=settings.element_size_m,
-                     refined_size_m=settings.refined_size_m, order=settings.order)
+                     refined_size_m=settings.refined_size_m, order=settings.order,
+                     max_triangles=settings.max_triangles)
 
 
 def mesh_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None) -> Meshes:
     """Tagged triangle mesh of each reed with the case's ``[<valve>.mesh]`` sizes and order."""
-    from geometry import ReedMesh
-
     ctx = ctx or Context()
     settings = {v: cs.mesh_settings(case, v) for v in geometries.valves}
     keys = {v: stage_key("mesh", geometry=geometries.keys[v], settings=s.key_parts(),
                          format=STAGE_FORMATS["mesh"]) for v, s in settings.items()}
     values = _per_valve(ctx, "mesh", keys,
-                        lambda v: build_mesh(geometries.valves[v], settings[v]), ReedMesh)
+                        lambda v: build_mesh(geometries.valves[v], settings[v]), codecs.MESH)
+    from reedsim.pipeline.detail import coarse_mesh
+
+    for v, s in settings.items():
+        for message in coarse_mesh(v, geometries.valves[v], element_size_m=s.element_size_m):
+            logger.warning(message)
     return Meshes(values, keys, geometries)
 
 
@@ -183,14 +189,12 @@ def modes_stage(case: Case, meshes: Meshes, *, ctx: Context | None = None,
                 settings: Mapping[str, cs.ModalSettings] | None = None) -> Modes:
     """Plate FEM modes of each reed (material and ``[<valve>.fem]`` of the case, or the
     given ``settings`` per valve)."""
-    from fem import StructuralModel
-
     ctx = ctx or Context()
     settings = settings or {v: cs.modal_settings(case, v) for v in meshes.valves}
     keys = {v: stage_key("modes", mesh=meshes.keys[v], settings=settings[v].key_parts(),
                          format=STAGE_FORMATS["modes"]) for v in meshes.valves}
     values = _per_valve(ctx, "modes", keys,
-                        lambda v: solve_plate(meshes.valves[v], settings[v]), StructuralModel)
+                        lambda v: solve_plate(meshes.valves[v], settings[v]), codecs.MODES)
     return Modes(values, keys, meshes)
 
 
@@ -287,7 +291,7 @@ def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
 
         return solve_flow(settings[valve], on_lift=progress)
 
-    values = _per_valve(ctx, "flow", keys, compute, FlowResult,
+    values = _per_valve(ctx, "flow", keys, compute, codecs.FLOW,
                         steps=lambda v: _lift_steps(settings[v]))
     return Flows(values, keys, geometries)
 
@@ -434,6 +438,8 @@ class PipelineResult:
     records: tuple[StageRecord, ...]
     warnings: tuple[str, ...] = ()
     cache_dir: str | None = None
+    #: requested model detail the result does not have (:mod:`reedsim.pipeline.detail`)
+    model_warnings: tuple[str, ...] = ()
 
     @property
     def primary(self) -> CycleResult:
@@ -457,6 +463,33 @@ def compute(case: Case, *, ctx: Context | None = None) -> PipelineResult:
         stage = STAGES[len(ctx.records)] if len(ctx.records) < len(STAGES) else "?"
         raise PipelineError(f"stage {stage} failed: {type(exc).__name__}: {exc}") from exc
     warnings = tuple(ctx.cache.warnings) if ctx.cache is not None else ()
+    model_warnings = tuple(model_detail_warnings(case, modes, valves))
+    for message in model_warnings:  # dropped modes and coarse meshes: logged by their stage
+        if "not resolved by the mesh" in message:
+            logger.warning(message)
     return PipelineResult(case, geometries, meshes, modes, flows, valves, cycles, entitlements,
                           tuple(ctx.records), warnings,
-                          str(ctx.cache.folder) if ctx.cache is not None else None)
+                          str(ctx.cache.folder) if ctx.cache is not None else None,
+                          model_warnings)
+
+
+def model_detail_warnings(case: Case, modes: Modes, valves: Valves) -> list[str]:
+    """Modes asked for but dropped, modes the mesh does not resolve, meshes too coarse for
+    the reed (:mod:`reedsim.pipeline.detail`), for the plate models of the computed route."""
+    from reedsim.pipeline import detail
+
+    out = []
+    for valve in VALVE_NAMES:
+        structural = modes.valves[valve]
+        geometry = modes.meshes.geometries.valves[valve]
+        requested = cs.valve_settings(valves.cases["computed"], valve).n_modes
+        mesh, material = cs.mesh_settings(case, valve), cs.modal_settings(case, valve)
+        out += detail.dropped_modes(valve, requested, structural)
+        out += detail.unresolved_modes(
+            valve, structural, element_size_m=mesh.element_size_m,
+            thickness_m=float(geometry.thickness_m),
+            youngs_modulus_pa=material.youngs_modulus_pa, poisson_ratio=material.poisson_ratio,
+            density_kg_m3=material.density_kg_m3,
+            modes=structural.port_mode_indices(requested))
+        out += detail.coarse_mesh(valve, geometry, element_size_m=mesh.element_size_m)
+    return out

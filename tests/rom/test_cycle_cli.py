@@ -116,4 +116,4 @@ def test_cycle_with_plate_structure_and_potential_flow(tmp_path, capsys, default
     assert out["suction"]["flutter_oscillations"] == base.suction.flutter_oscillations
     assert out["eer_btu_per_wh"] == pytest.approx(base.eer_btu_per_wh, rel=1e-2)
     assert out["suction"]["peak_lift_m"] == pytest.approx(base.suction.peak_lift_m, rel=0.1)
-    assert any((tmp_path / "c").rglob("*.pkl"))      # stages were cached
+    assert any((tmp_path / "c").rglob("*.npz"))      # stages were cached

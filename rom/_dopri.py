@@ -118,6 +118,14 @@ def accepted_step(h, err):
 
 
 @njit(cache=True, inline="always")
+def accept(t, h, err, y, y1, ks, g0, g1):
+    """Take an accepted step without an event: the state and event values advance; returns
+    the new time and the next step size."""
+    advance(y, y1, ks, g0, g1)
+    return t + h, accepted_step(h, err)
+
+
+@njit(cache=True, inline="always")
 def advance(y, y1, ks, g0, g1):
     """Accept the step without an event: y = y1, k1 = k7 (FSAL), event values carried."""
     for i in range(y.size):

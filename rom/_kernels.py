@@ -500,9 +500,7 @@ def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
         next_out = _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P,
                                   yd, yt, aux)
         if i_ev < 0:
-            t = t + h
-            D.advance(y, y1, ks, g0, g1)
-            h = D.accepted_step(h, err)
+            t, h = D.accept(t, h, err, y, y1, ks, g0, g1)
             continue
         t = t_stop
         D.dense(rc, s_ev, y)

@@ -279,9 +279,7 @@ def integrate(t_end, y0, flag0, P, atol, rtol, hmax, n_out):
         next_out = _write_samples(samples, next_out, t_end, t, h, t_stop, rc, flag, P, yd, yt,
                                   aux)
         if i_ev < 0:
-            t = t + h
-            D.advance(y, y1, ks, g0, g1)
-            h = D.accepted_step(h, err)
+            t, h = D.accept(t, h, err, y, y1, ks, g0, g1)
             continue
         t = t_stop
         D.dense(rc, s_ev, y)

@@ -240,17 +240,14 @@ def flow_settings(case: Case, valve: str, *, reed_width_m: float, backend: str |
 
 @dataclass(frozen=True)
 class BeamSettings(_Settings):
-    """A parametric reed as an Euler-Bernoulli cantilever (``structure = "beam"``, and the
-    port-mean factor and stress per lift of an identified valve)."""
+    """What a parametric reed adds for beam theory (``structure = "beam"``, and the port-mean
+    factor and stress per lift of an identified valve); thickness, modulus and port are in
+    :class:`ValveSettings`."""
 
+    shape: str
     free_length_m: float
     width_m: float
-    thickness_m: float
-    youngs_modulus_pa: float
     density_kg_m3: float
-    port_center_m: float
-    port_diameter_m: float
-    shape: str
 
 
 @dataclass(frozen=True)
@@ -303,9 +300,7 @@ def valve_settings(case: Case, valve: str) -> ValveSettings:
     reed, mat, port = sec.reed, sec.material, sec.port
     beam = None
     if reed.shape != "file":
-        beam = BeamSettings(reed.free_length_m, reed.width_m, reed.thickness_m,
-                            mat.youngs_modulus_pa, mat.density_kg_m3, port.center_from_clamp_m,
-                            port.diameter_m, reed.shape)
+        beam = BeamSettings(reed.shape, reed.free_length_m, reed.width_m, mat.density_kg_m3)
     return ValveSettings(
         name=valve, structure=sec.structure, flow_backend=sec.flow.backend, n_modes=sec.modes,
         damping_ratio=sec.damping_ratio, port_diameter_m=port.diameter_m,

@@ -60,10 +60,11 @@ def _beam_reed(vs: ValveSettings):
     from rom.structures import BeamReed
 
     b = vs.beam
-    return BeamReed(free_length_m=b.free_length_m, width_m=b.width_m, thickness_m=b.thickness_m,
-                    youngs_modulus_pa=b.youngs_modulus_pa, density_kg_m3=b.density_kg_m3,
-                    port_center_m=b.port_center_m, port_diameter_m=b.port_diameter_m,
-                    damping_ratio=vs.damping_ratio, shape=b.shape)
+    return BeamReed(free_length_m=b.free_length_m, width_m=b.width_m,
+                    thickness_m=vs.reed_thickness_m, youngs_modulus_pa=vs.youngs_modulus_pa,
+                    density_kg_m3=b.density_kg_m3, port_center_m=vs.port_center_from_clamp_m,
+                    port_diameter_m=vs.port_diameter_m, damping_ratio=vs.damping_ratio,
+                    shape=b.shape)
 
 
 def _beam(vs: ValveSettings, structural=None) -> dict:

@@ -168,6 +168,7 @@ def _orifice_cd(thickness_over_d, reynolds_number=5.0e4):
 
 
 @pytest.mark.slow
+@pytest.mark.openfoam
 def test_thin_plate_orifice_from_a_plenum():
     """Sharp-edged thin plate (t = 0.1 d), Re 5e4 on the ideal velocity (port Re 3e4):
     Cd = 0.61 (Lichtarowicz et al. 1965, L/d -> 0; ISO 5167 Reader-Harris/Gallagher gives
@@ -179,6 +180,7 @@ def test_thin_plate_orifice_from_a_plenum():
 
 
 @pytest.mark.slow
+@pytest.mark.openfoam
 def test_short_tube_l_over_d_2_from_a_plenum():
     """Short tube L/d = 2, Re 5e4 on the ideal velocity: Cd = 0.81 (Lichtarowicz et al. 1965:
     Cd = 0.827 - 0.0085 L/d for 2 <= L/d <= 10 at high Re). Measured (docs/cfd.md): 0.768,
@@ -190,6 +192,7 @@ def test_short_tube_l_over_d_2_from_a_plenum():
 
 
 @pytest.mark.slow
+@pytest.mark.openfoam
 @pytest.mark.parametrize("h_over_rp", [0.05, 0.2, 0.4])
 def test_laminar_openfoam_agrees_with_navier_stokes(h_over_rp):
     """Laminar, developed inflow, axisymmetric, Re 100: openfoam (finite volume, 2nd order)
@@ -210,6 +213,7 @@ def test_laminar_openfoam_agrees_with_navier_stokes(h_over_rp):
 
 
 @pytest.mark.slow
+@pytest.mark.openfoam
 def test_mesh_convergence():
     """Mesh levels 0, 1, 2 (sizes / 1.5 per level) at h = 0.1 d, laminar Re 100, developed
     inflow: the default level 1 within 1 % of the finest (the issue's 1 %). Measured (docs/
@@ -229,6 +233,7 @@ def test_mesh_convergence():
 
 
 @pytest.mark.slow
+@pytest.mark.openfoam
 def test_orifice_reynolds_independence():
     """Thin-plate orifice from a plenum, port Re 2e4 and 1e5: Cd changes by less than 3 % (the
     issue's Reynolds-independence criterion, here on the port-only section; sharp-edged

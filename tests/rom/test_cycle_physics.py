@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from reedsim.pipeline import build
+from rom import _dynamics as D
 from rom import _kernels as K
 from rom.cycle import SolverOptions, initial_state, revolution, simulate, state_layout
 from rom.errors import ConvergenceError
@@ -260,15 +261,15 @@ def test_nozzle_against_the_isentropic_orifice_formulas():
         choked = area * np.sqrt(kappa * p0 * rho0 * (2 / (kappa + 1)) ** (
             (kappa + 1) / (kappa - 1)))
         for pr in (0.05, 0.5 * crit, 0.999 * crit):
-            assert K.nozzle(area, p0, rho0, pr * p0, kappa) == pytest.approx(choked, rel=1e-12)
+            assert D.nozzle(area, p0, rho0, pr * p0, kappa) == pytest.approx(choked, rel=1e-12)
         for pr in (1.001 * crit, 0.8, 0.95):
             ref = area * np.sqrt(2 * kappa / (kappa - 1) * p0 * rho0 * (
                 pr ** (2 / kappa) - pr ** ((kappa + 1) / kappa)))
-            assert K.nozzle(area, p0, rho0, pr * p0, kappa) == pytest.approx(ref, rel=1e-12)
+            assert D.nozzle(area, p0, rho0, pr * p0, kappa) == pytest.approx(ref, rel=1e-12)
         dp = 1e-6 * p0
-        assert K.nozzle(area, p0, rho0, p0 - dp, kappa) == pytest.approx(
+        assert D.nozzle(area, p0, rho0, p0 - dp, kappa) == pytest.approx(
             area * np.sqrt(2 * rho0 * dp), rel=1e-5)  # next term: (1 + 1/kappa) dp/(4 p0)
-        assert K.nozzle(area, p0, rho0, p0 * 1.01, kappa) == 0.0
+        assert D.nozzle(area, p0, rho0, p0 * 1.01, kappa) == 0.0
 
 
 def test_r600a_gas_constant_and_ideal_gas_heat_capacities(default_inputs):

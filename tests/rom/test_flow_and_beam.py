@@ -8,7 +8,7 @@ import pytest
 from scipy import integrate
 from scipy.interpolate import PchipInterpolator
 
-from rom import _kernels as K
+from rom import _dynamics as dyn
 from rom.flow import ValveFlow, analytic_flow, pchip_slopes
 from rom.valve import beam_modes, cantilever_shape
 
@@ -64,7 +64,8 @@ def test_table_interpolation_is_scipy_pchip_on_uneven_lifts():
                            rtol=0, atol=1e-12 * scale)
         python = t.flow_area(xq) if col == 1 else t.force_area(xq)
         assert np.allclose(python, ref(xq), rtol=0, atol=1e-12 * scale)
-        kernel = np.array([K.hermite(v, t.hermite_table, x.size, col) for v in xq])
+        table = np.ascontiguousarray(t.hermite_table[np.newaxis])  # the kernel's (valve, row, col)
+        kernel = np.array([dyn.hermite(v, table, 0, x.size, col) for v in xq])
         assert np.allclose(kernel, ref(xq), rtol=0, atol=1e-12 * scale)
 
 

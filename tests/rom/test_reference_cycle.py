@@ -53,10 +53,9 @@ def _case_inputs(name, default_inputs, default_case, tmp_path_factory):
                        0.72 * m1.gamma_port)
         return replace(default_inputs, suction=replace(default_inputs.suction, modes=(m1, m2)))
     if name == "plate":
-        from reedsim.cache import StageCache
-
         from reedsim import case as casemod
         from reedsim import pipeline
+        from reedsim.pipeline.cache import StageCache
         from tests.integration.cases import write_case
 
         work = tmp_path_factory.mktemp("plate")

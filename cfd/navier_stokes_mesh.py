@@ -118,7 +118,7 @@ def _gmsh_triangulate(v, tags, size, refinements):
             group = [lines[i] for i in range(n) if tags[i] == tag]
             gmsh.model.addPhysicalGroup(1, group, tag=k + 1, name=tag)
         gmsh.model.addPhysicalGroup(2, [1], tag=100, name="fluid")
-        _size_fields(gmsh, pts, lines, size, refinements)
+        size_fields(gmsh, pts, lines, size, refinements)
         gmsh.option.setNumber("Mesh.Algorithm", 6)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
@@ -147,7 +147,10 @@ def _gmsh_triangulate(v, tags, size, refinements):
     return (xy[used], renum[tri], {t: renum[s] for t, s in line_tags.items()})
 
 
-def _size_fields(gmsh, pts, lines, size, refinements):
+def size_fields(gmsh, pts, lines, size, refinements, *, sampling: int = 200):
+    """Background size field of a gmsh model: ``size`` away from the refinements, each
+    refinement (``vertices``, ``edges``, ``size``, ``radius``, ``growth``) grading from its
+    own size within ``radius`` back to ``size``; ``sampling`` points per refined curve."""
     field_ids = []
     for r in refinements:
         if not (r.size > 0 and r.radius >= 0 and r.growth > 0):
@@ -157,7 +160,7 @@ def _size_fields(gmsh, pts, lines, size, refinements):
             gmsh.model.mesh.field.setNumbers(dist, "PointsList", [pts[i] for i in r.vertices])
         if r.edges:
             gmsh.model.mesh.field.setNumbers(dist, "CurvesList", [lines[i] for i in r.edges])
-            gmsh.model.mesh.field.setNumber(dist, "Sampling", 200)
+            gmsh.model.mesh.field.setNumber(dist, "Sampling", sampling)
         thr = gmsh.model.mesh.field.add("Threshold")
         gmsh.model.mesh.field.setNumber(thr, "InField", dist)
         gmsh.model.mesh.field.setNumber(thr, "SizeMin", min(r.size, size))

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cfd.errors import FlowError
+from cfd.navier_stokes_mesh import size_fields
 
 #: planar extrusion depth (units of the caller's lengths)
 DEPTH = 0.1
@@ -112,7 +113,7 @@ def _gmsh_quads(v, tags, background, zones):
         lines = [geo.addLine(pts[i], pts[(i + 1) % n]) for i in range(n)]
         geo.addPlaneSurface([geo.addCurveLoop(lines)])
         geo.synchronize()
-        _size_fields(gmsh, pts, lines, background, zones)
+        size_fields(gmsh, pts, lines, background, zones, sampling=300)
         gmsh.option.setNumber("Mesh.Algorithm", 8)  # frontal-Delaunay for quads
         gmsh.option.setNumber("Mesh.RecombineAll", 1)
         gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 1)  # blossom
@@ -140,31 +141,6 @@ def _gmsh_quads(v, tags, background, zones):
     finally:
         gmsh.finalize()
     return xy, cells, edge_lines
-
-
-def _size_fields(gmsh, pts, lines, background, zones):
-    fields = []
-    for zone in zones:
-        dist = gmsh.model.mesh.field.add("Distance")
-        if zone.vertices:
-            gmsh.model.mesh.field.setNumbers(dist, "PointsList", [pts[i] for i in zone.vertices])
-        if zone.edges:
-            gmsh.model.mesh.field.setNumbers(dist, "CurvesList", [lines[i] for i in zone.edges])
-            gmsh.model.mesh.field.setNumber(dist, "Sampling", 300)
-        thr = gmsh.model.mesh.field.add("Threshold")
-        gmsh.model.mesh.field.setNumber(thr, "InField", dist)
-        gmsh.model.mesh.field.setNumber(thr, "SizeMin", min(zone.size, background))
-        gmsh.model.mesh.field.setNumber(thr, "SizeMax", background)
-        gmsh.model.mesh.field.setNumber(thr, "DistMin", zone.radius)
-        gmsh.model.mesh.field.setNumber(
-            thr, "DistMax", zone.radius + max(background - zone.size, 0.0) / zone.growth)
-        fields.append(thr)
-    const = gmsh.model.mesh.field.add("MathEval")
-    gmsh.model.mesh.field.setString(const, "F", repr(float(background)))
-    fields.append(const)
-    fmin = gmsh.model.mesh.field.add("Min")
-    gmsh.model.mesh.field.setNumbers(fmin, "FieldsList", fields)
-    gmsh.model.mesh.field.setAsBackgroundMesh(fmin)
 
 
 def extrude(nodes: np.ndarray, cells: list, edge_lines: list, *, kind: str) -> FoamMesh:

@@ -229,11 +229,6 @@ class Flows:
     geometries: Geometries
 
 
-def computed_backend(case: Case, valve: str) -> str:
-    """Flow backend of the computed route: the case's, or ``potential`` for ``analytic``."""
-    return cs.flow_backend(case, valve)
-
-
 def flow_key(settings: cs.FlowSettings) -> str:
     return stage_key("flow", settings=settings.key_parts(), format=STAGE_FORMATS["flow"])
 

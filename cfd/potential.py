@@ -406,9 +406,14 @@ def solve(section: FlowSection, *, reynolds_number: float | None = None,
         if key in sol.info:
             info[key] = sol.info[key]
     mesh = field_mesh(section, sol) if fields else None
+    curves = {}
+    if fields:  # the jet boundaries the report draws (its flow-sections figure)
+        for side in ("a", "b"):
+            z = sol.free_streamline(side)
+            curves[f"free_streamline_{side}"] = np.column_stack([z.real, z.imag])
     return SectionFlow(effective_flow_area=2.0 * half_width,
                        effective_force_area=2.0 * force_half, reynolds_number=None,
-                       fields=mesh, info=info)
+                       fields=mesh, info=info, curves=curves)
 
 
 register_backend(NAME, solve, sections=("planar",), viscous=False,

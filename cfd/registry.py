@@ -46,6 +46,9 @@ class SectionFlow:
         fields: optional ``meshio.Mesh`` of the flow field for reports (written as .vtu).
         info: diagnostics (iterations, residuals, unknowns, checks such as the momentum
             balance force), JSON-serialisable.
+        curves: optional named polylines of the solution for reports, each an ``(n, 2)``
+            array [m] in section coordinates (the potential backend's free streamlines
+            ``free_streamline_a`` and ``free_streamline_b``); not part of the table.
     """
 
     effective_flow_area: float
@@ -53,6 +56,7 @@ class SectionFlow:
     reynolds_number: float | None = None
     fields: Any = None
     info: dict = field(default_factory=dict)
+    curves: dict = field(default_factory=dict)
 
 
 def port_area_3d(port_diameter_m: float) -> float:

@@ -17,6 +17,8 @@ from __future__ import annotations
 import dataclasses
 import re
 
+import numpy as np
+
 from reedcore import plain as p
 from reedsim.pipeline.cache import Codec
 
@@ -60,7 +62,10 @@ def _flow_to(value) -> dict:
     return {"table": table_to_plain(value.table),
             "fields": [{"lift_m": float(lift), "mesh": field_mesh_to_plain(mesh)}
                        for lift, mesh in value.fields],
-            "notes": list(value.notes)}
+            "notes": list(value.notes),
+            "curves": [{"lift_m": float(lift), "curves": {str(k): np.asarray(v, float)
+                                                          for k, v in curves.items()}}
+                       for lift, curves in value.curves]}
 
 
 def _flow_from(tree):
@@ -75,7 +80,25 @@ def _flow_from(tree):
     notes = p.sequence(p.field(tree, "notes", "flow"), "flow.notes")
     return FlowResult(table_from_plain(p.field(tree, "table", "flow"), "flow.table"),
                       tuple(fields),
-                      tuple(p.string(n, f"flow.notes[{i}]") for i, n in enumerate(notes)))
+                      tuple(p.string(n, f"flow.notes[{i}]") for i, n in enumerate(notes)),
+                      _curves_from(tree))
+
+
+def _curves_from(tree) -> tuple:
+    """The report curves of a flow entry; ``()`` for an entry written before they were kept
+    (the report then re-solves what it draws: same key, so no recomputed stage)."""
+    if not isinstance(tree, dict) or "curves" not in tree:
+        return ()
+    out = []
+    for i, item in enumerate(p.sequence(tree["curves"], "flow.curves")):
+        where = f"flow.curves[{i}]"
+        lift = p.number(p.field(item, "lift_m", where), f"{where}.lift_m")
+        named = p.field(item, "curves", where)
+        if not isinstance(named, dict):
+            raise p.PlainDataError(f"{where}.curves: expected a table of arrays")
+        out.append((lift, {str(k): p.array(v, f"{where}.curves.{k}", shape=(None, 2))
+                           for k, v in named.items()}))
+    return tuple(out)
 
 
 GEOMETRY = Codec("geometry.ReedGeometry", _geometry_to, _geometry_from)

@@ -241,11 +241,13 @@ def plate_models(case: Case, valves: tuple[str, ...] = VALVE_NAMES, *,
 
 @dataclass(frozen=True)
 class FlowResult:
-    """One computed flow table and the flow fields its backend returned (lift, meshio.Mesh)."""
+    """One computed flow table, the flow fields its backend returned (lift, meshio.Mesh) and
+    its report curves (lift, {name: (n, 2) array [m]}: the potential free streamlines)."""
 
     table: FlowTable
     fields: tuple = ()
     notes: tuple[str, ...] = ()
+    curves: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -268,11 +270,13 @@ def solve_flow(settings: cs.FlowSettings, *, on_lift: Callable | None = None) ->
 
     s = settings
     record = get_backend(s.backend)
-    fields = []
+    fields, curves = [], []
 
     def each_lift(lift_m, result):
         if getattr(result, "fields", None) is not None:
             fields.append((float(lift_m), result.fields))
+        if getattr(result, "curves", None):
+            curves.append((float(lift_m), dict(result.curves)))
         if on_lift is not None:
             on_lift(lift_m, result)
 
@@ -292,7 +296,7 @@ def solve_flow(settings: cs.FlowSettings, *, on_lift: Callable | None = None) ->
     re_note = reynolds_note(s) if record.viscous else None
     if re_note:
         table = replace(table, notes=(*table.notes, re_note))
-    return FlowResult(table, tuple(fields), tuple(table.notes))
+    return FlowResult(table, tuple(fields), tuple(table.notes), tuple(curves))
 
 
 def with_operating_mach(result: FlowResult, settings: cs.FlowSettings) -> FlowResult:

@@ -4,8 +4,8 @@ results.json, CSVs, meshes and fields.
 :func:`run` is ``reedsim run``: the pipeline (:func:`reedsim.pipeline.compute`), then
 :func:`write_outputs` into a staging folder that replaces the output folder in one rename
 (:mod:`reedsim.report.publish`).
-Renders of the meshes, the modes and the flow fields depend only on the cached geometry, FEM
-and flow results and are cached with them; the matplotlib figures of the cycle are cached
+Figures of the meshes, the modes and the flow fields (matplotlib, :mod:`reedsim.report.render`)
+depend only on the cached geometry, FEM and flow results and are cached with them; the matplotlib figures of the cycle are cached
 under a hash of the exact data they draw (:func:`reedsim.report.plots.cycle_figure_data`)
 and the matplotlib version, so a warm run neither imports matplotlib nor draws.
 """
@@ -118,21 +118,23 @@ def build_images(result, ctx) -> dict:
     images = {"mesh": [], "modes": [], "flow": [], "motion": [], "cycle": []}
     for valve in VALVE_NAMES:
         key = stage_key("render", modes=result.modes.keys[valve],
-                        flow=result.flows.keys[valve], format=RENDER_FORMAT)
+                        flow=result.flows.keys[valve], matplotlib=_matplotlib_version(),
+                        format=RENDER_FORMAT)
         pngs = ctx.cached("render", f"{valve} renders", key,
                           lambda v=valve: _render_valve(result, v), RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",
-                               f"{valve} reed: mesh with port disk, seat land and clamp line "
-                               "(off-axis view)"))
+                               f"{valve} reed: mesh on the planform with port disk, seat land "
+                               "and clamp line"))
         ctx.progress.step(f"render {valve} mesh")
         images["modes"].append((pngs["modes"], f"{valve} reed modes",
                                 f"{valve} reed: first plate modes, warped (exaggerated) and "
-                                "coloured by deflection"))
+                                "coloured by deflection (off-axis view), nodal lines black"))
         ctx.progress.step(f"render {valve} modes")
         for lift, png in pngs.get("fields", ()):
             images["flow"].append((png, f"{valve} flow field at {lift * 1e3:.2f} mm",
                                    f"{valve}: flow field at lift {lift * 1e3:.2f} mm"))
-    key = stage_key("flow-plots", flows=dict(result.flows.keys), format=RENDER_FORMAT)
+    key = stage_key("flow-plots", flows=dict(result.flows.keys),
+                    matplotlib=_matplotlib_version(), format=RENDER_FORMAT)
     images["flow"] += ctx.cached("render", "flow plots", key, lambda: _flow_plots(result),
                                  FLOW_PLOTS)
     ctx.progress.step("flow plots")

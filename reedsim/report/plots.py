@@ -254,38 +254,47 @@ def flow_coefficients(result) -> bytes:
 
 def flow_sections(result, *, n_lifts: int = 3) -> bytes | None:
     """The solved flow sections at a few lifts, with the free streamlines of the potential
-    backend (its 'flow field': the jet boundaries); ``None`` when the backend is not potential."""
+    backend (its 'flow field': the jet boundaries); ``None`` when the backend is not potential.
+
+    The free streamlines are the ones the flow stage kept with its result
+    (``FlowResult.curves``); only a flow entry cached before they were kept has them solved
+    again here."""
     from geometry.sections import flow_section
 
     valves = [v for v in VALVE_NAMES if result.flows.valves[v].table.backend == "potential"]
     if not valves:
         return None
-    from cfd.potential import solve_section
-
-    fig, axes = _figure(7.6, 2.9 * len(valves), ncols=n_lifts, nrows=len(valves))
+    fig, axes = _figure(7.6, 2.9 * len(valves), ncols=n_lifts, nrows=len(valves),
+                        margins={"left": 0.07, "right": 0.98, "bottom": 0.1, "top": 0.93,
+                                 "wspace": 0.3, "hspace": 0.35})
     for row, valve in enumerate(valves):
-        table = result.flows.valves[valve].table
-        sec = result.case.get(f"{valve}_valve.port.seat_land_width_m")
-        width = result.geometries.valves[valve].width_m
+        flow = result.flows.valves[valve]
+        table = flow.table
+        settings = result.flows.settings.get(valve)
+        if settings is not None:
+            geometry = {"port_diameter_m": settings.port_diameter_m,
+                        "reed_width_m": settings.reed_width_m,
+                        "seat_land_width_m": settings.seat_land_width_m,
+                        **(settings.section_options or {})}
+        else:
+            geometry = {"port_diameter_m": table.port_diameter_m,
+                        "reed_width_m": result.geometries.valves[valve].width_m,
+                        "seat_land_width_m":
+                            result.case.get(f"{valve}_valve.port.seat_land_width_m")}
+        kept = dict(flow.curves)
         picks = np.linspace(1, len(table.lift_m) - 1, n_lifts).round().astype(int)
         for col, k in enumerate(picks):
             ax = axes[row * n_lifts + col]
             lift = float(table.lift_m[k])
-            s = flow_section(table.section, lift_m=lift, port_diameter_m=table.port_diameter_m,
-                             reed_width_m=width, seat_land_width_m=sec)
+            s = flow_section(table.section, lift_m=lift, **geometry)
             v = np.vstack([s.vertices_m, s.vertices_m[:1]]) * 1e3
             ax.fill(v[:, 0], v[:, 1], color="#dbe9f6", lw=0)
             for i, tag in enumerate(s.edge_tags):
                 seg = v[i:i + 2]
                 ax.plot(seg[:, 0], seg[:, 1], color="k" if tag not in ("inlet", "outlet",
                         "symmetry") else "0.6", lw=1.2 if tag == "reed" else 0.8)
-            try:
-                sol = solve_section(s)
-                for side in ("a", "b"):
-                    z = sol.free_streamline(side) * 1e3
-                    ax.plot(z.real, z.imag, color="C3", lw=1.0)
-            except Exception as exc:  # noqa: BLE001 - a figure, not a number
-                logger.info("free streamline of %s at %.3g m not drawn: %s", valve, lift, exc)
+            for line in _free_streamlines(kept.get(lift), s, valve, lift):
+                ax.plot(line[:, 0] * 1e3, line[:, 1] * 1e3, color="C3", lw=1.0)
             half = 0.5 * s.reed_width_m * 1e3
             ax.set_xlim(0.0, 1.7 * half)
             ax.set_ylim(-0.9 * half, lift * 1e3 + 0.9 * half)
@@ -294,6 +303,23 @@ def flow_sections(result, *, n_lifts: int = 3) -> bytes | None:
             ax.tick_params(labelsize=6)
             ax.set_xlabel("x [mm]", fontsize=7)
     return _png(fig)
+
+
+def _free_streamlines(curves, section, valve: str, lift: float) -> list:
+    """The two free streamlines ``(n, 2)`` [m] of a solved section: the flow stage's kept
+    curves, else (an older cache entry) solved again here."""
+    names = ("free_streamline_a", "free_streamline_b")
+    if curves and all(n in curves for n in names):
+        return [np.asarray(curves[n]) for n in names]
+    from cfd.potential import solve_section
+
+    try:
+        sol = solve_section(section)
+        return [np.column_stack([z.real, z.imag])
+                for z in (sol.free_streamline(side) for side in ("a", "b"))]
+    except Exception as exc:  # noqa: BLE001 - a figure, not a number
+        logger.info("free streamline of %s at %.3g m not drawn: %s", valve, lift, exc)
+        return []
 
 
 def finite(x) -> bool:

@@ -1,169 +1,231 @@
-"""Offscreen pyvista renders of the reed meshes, the warped plate modes and flow fields.
+"""Figures of the reed meshes, the plate modes and the flow fields (matplotlib, Agg canvas).
 
-Offscreen rendering is set before VTK is imported: with no ``DISPLAY`` the EGL render window
-is chosen (``VTK_DEFAULT_OPENGL_WINDOW``, overridable), which needs only libEGL (or OSMesa via
-``VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow``). Every scene is seen from an off-axis
-camera (a broken renderer or a wrong projection cannot pass as a plausible picture), and a
-render that comes back as one flat colour is an error, never a figure.
+The reed is a flat plate and the flow sections are planar, so the mesh and the flow fields are
+drawn square-on in their own plane (``tripcolor`` / ``tricontourf`` on the FEM or field mesh,
+equal axes, mm). The modes are the one genuinely 3D view: each mode is drawn warped
+(exaggerated) and coloured by deflection from an off-axis camera (:mod:`mpl_toolkits.mplot3d`),
+and beside it on the planform with its nodal lines (``w = 0``), where the shape can be read
+without perspective. No VTK window is opened (issue 16: the first VTK offscreen window alone
+cost 1.2-1.6 s and 190 MB of a 19 s run). A figure that comes back as one flat colour is an
+error, never a figure.
 """
 
 from __future__ import annotations
 
 import io
-import os
+import math
 
 import numpy as np
 
 from reedcore.errors import ReedsimError
 
 #: format number of the renders (bump to invalidate cached renders)
-RENDER_FORMAT = 4
+RENDER_FORMAT = 5
 MODE_COUNT = 4
-#: off-axis view direction (from the focal point toward the camera)
-VIEW_DIRECTION = np.array([0.9, -1.5, 1.25])
+DPI = 110
+#: off-axis view of the warped modes: elevation and azimuth [deg] (the direction
+#: (0.9, -1.5, 1.25) from the focal point toward the camera of the earlier VTK views)
+VIEW_ELEVATION_DEG = math.degrees(math.atan2(1.25, math.hypot(0.9, -1.5)))
+VIEW_AZIMUTH_DEG = math.degrees(math.atan2(-1.5, 0.9))
 REGION_NAMES = ("plate", "port", "land")
+REGION_COLOURS = ("#b0bec5", "#ef8a62", "#67a9cf")
 
 
 class RenderError(ReedsimError, RuntimeError):
-    """Offscreen rendering is not available or produced an empty picture."""
+    """A report figure could not be drawn or came back as an empty picture."""
 
 
-def _pyvista():
-    if not os.environ.get("DISPLAY"):
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+def _figure(width_in: float, height_in: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width_in, height_in), dpi=DPI)
+
+
+def _png(fig, what: str) -> bytes:
+    """PNG bytes of ``fig``; :class:`RenderError` for a picture of one flat colour."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
     try:
-        import pyvista as pv
-    except ImportError as exc:  # pragma: no cover - a dependency
-        raise RenderError(f"cannot import pyvista/VTK for the report figures ({exc}); "
-                          "use --no-figures for a numeric report") from None
-    pv.OFF_SCREEN = True
-    return pv
-
-
-def _png(img: np.ndarray, what: str) -> bytes:
+        canvas.draw()
+        img = np.asarray(canvas.buffer_rgba())
+    except (ValueError, RuntimeError, MemoryError) as exc:
+        raise RenderError(f"drawing {what} failed ({exc}); use --no-figures for a numeric "
+                          "report") from None
+    if img.size == 0 or float(img[..., :3].std()) < 1.0:
+        raise RenderError(f"drawing {what} produced an empty picture; use --no-figures for a "
+                          "numeric report")
     from matplotlib.image import imsave
 
-    if img is None or img.size == 0 or float(np.asarray(img, float).std()) < 1.0:
-        raise RenderError(f"offscreen rendering of {what} produced an empty picture (no working "
-                          "OpenGL: install libegl1 or libosmesa6, see .ci/run), or run with "
-                          "--no-figures for a numeric report")
-    buf = io.BytesIO()
-    imsave(buf, np.ascontiguousarray(img[..., :3]), format="png")
+    buf = io.BytesIO()      # the drawn buffer encoded as savefig would, without redrawing
+    imsave(buf, img, format="png", origin="upper", dpi=fig.dpi)
     return buf.getvalue()
 
 
-def _screenshot(plotter, what: str) -> bytes:
-    try:
-        img = plotter.screenshot(return_img=True)
-    except Exception as exc:  # noqa: BLE001 - VTK raises many kinds
-        raise RenderError(f"offscreen rendering of {what} failed ({exc}); install libegl1 or "
-                          "libosmesa6 (see .ci/run), or use --no-figures") from None
-    finally:
-        plotter.close()
-    return _png(img, what)
+def _mm_axes(ax, *, fontsize: int = 7) -> None:
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]", fontsize=fontsize)
+    ax.set_ylabel("y [mm]", fontsize=fontsize)
+    ax.tick_params(labelsize=fontsize - 1)
 
 
-def _surface(pv, points_xy, triangles, z=None):
-    pts = np.column_stack([points_xy, np.zeros(len(points_xy)) if z is None else z])
-    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
-    return pv.PolyData(pts, faces)
+def render_mesh(mesh, *, title: str) -> bytes:
+    """The reed mesh on its planform (plate, port disk, seat land coloured, element edges),
+    the clamp line in red."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
 
-
-def _off_axis(plotter, bounds_center, size):
-    d = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
-    focal = np.asarray(bounds_center, float)
-    plotter.camera_position = [tuple(focal + 1.55 * size * d), tuple(focal), (0.0, 0.0, 1.0)]
-
-
-def render_mesh(mesh, *, title: str, window_size=(720, 440)) -> bytes:
-    """The reed mesh (plate, port disk, seat land coloured), clamp line in red, off-axis."""
-    pv = _pyvista()
+    pts = np.asarray(mesh.points_m)[:, :2] * 1e3
     tri = np.asarray(mesh.triangles)[:, :3]
-    surf = _surface(pv, np.asarray(mesh.points_m)[:, :2], tri)
-    region = np.zeros(len(tri), int)
+    region = np.zeros(len(tri), float)
     region[np.asarray(mesh.land_triangles, int)] = 2
     region[np.asarray(mesh.port_triangles, int)] = 1
-    surf.cell_data["region"] = region
-    p = pv.Plotter(off_screen=True, window_size=list(window_size))
-    p.set_background("white")
-    p.add_mesh(surf, scalars="region", categories=True, show_edges=True, edge_color="#444444",
-               line_width=0.5, cmap=["#b0bec5", "#ef8a62", "#67a9cf"], show_scalar_bar=False)
+    fig = _figure(6.6, 4.0)
+    ax = fig.add_axes((0.1, 0.12, 0.62, 0.78))
+    ax.tripcolor(pts[:, 0], pts[:, 1], tri, facecolors=region,
+                 cmap=ListedColormap(REGION_COLOURS), vmin=-0.5, vmax=2.5,
+                 edgecolors="#444444", linewidth=0.15)
     clamp = np.asarray(mesh.clamp_edges, int)
     if clamp.size:
-        pts = np.column_stack([np.asarray(mesh.points_m)[:, :2], np.zeros(len(mesh.points_m))])
-        lines = np.column_stack([np.full(len(clamp), 2), clamp]).ravel()
-        p.add_mesh(pv.PolyData(pts, lines=lines), color="red", line_width=5)
-    p.add_text(f"{title} reed\ngrey plate, orange port disk, blue seat land, red clamp",
-               font_size=9, color="black")
-    size = float(np.ptp(surf.points[:, :2], axis=0).max())
-    _off_axis(p, surf.center, size)
-    return _screenshot(p, f"the {title} mesh")
+        ax.add_collection(LineCollection(pts[clamp], colors="red", linewidths=2.5))
+    _mm_axes(ax)
+    ax.set_title(f"{title} reed: {len(tri)} triangles, {len(pts)} nodes", fontsize=9)
+    handles = [Patch(color=c, label=n) for c, n in zip(REGION_COLOURS, ("plate", "port disk",
+                                                                       "seat land"),
+                                                        strict=True)]
+    handles.append(Patch(color="red", label="clamp line"))
+    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.74, 0.5), fontsize=8,
+               frameon=False)
+    return _png(fig, f"the {title} mesh")
 
 
-def render_modes(model, *, title: str, count: int = MODE_COUNT,
-                 window_size=(1500, 420)) -> bytes:
-    """The first ``count`` plate modes, warped and coloured by deflection, off-axis."""
+def _boundary_edges(tri: np.ndarray) -> np.ndarray:
+    """The edges that belong to one triangle only (the planform outline and holes)."""
+    edges = np.sort(np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    return unique[counts == 1]
+
+
+def nodal_segments(pts: np.ndarray, tri: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Segments ``(n, 2, 2)`` of the zero line of the piecewise-linear field ``w`` on the
+    triangles ``tri``: in every triangle whose vertices change sign, the line between the two
+    edge crossings (linear interpolation)."""
+    crossings = []
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        wa, wb = w[tri[:, a]], w[tri[:, b]]
+        cut = wa * wb < 0.0
+        t = np.where(cut, wa / np.where(cut, wa - wb, 1.0), 0.0)
+        crossings.append((cut, pts[tri[:, a]] + t[:, None] * (pts[tri[:, b]] - pts[tri[:, a]])))
+    segs = []
+    for (c1, p1), (c2, p2) in ((crossings[0], crossings[1]), (crossings[1], crossings[2]),
+                               (crossings[2], crossings[0])):
+        both = c1 & c2
+        segs.append(np.stack([p1[both], p2[both]], axis=1))
+    return np.concatenate(segs, axis=0) if segs else np.zeros((0, 2, 2))
+
+
+def render_modes(model, *, title: str, count: int = MODE_COUNT) -> bytes:
+    """The first ``count`` plate modes, warped (exaggerated) and coloured by deflection, seen
+    off-axis, over the flat planform outline (grey), nodal lines (``w = 0``) in black."""
+    from matplotlib.tri import Triangulation
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
     from fem.export import mode_shape_arrays
 
-    pv = _pyvista()
     fields = model.fields
     shapes = mode_shape_arrays(model)
-    pts = np.asarray(fields.points_m)[:, :2]
+    pts = np.asarray(fields.points_m)[:, :2] * 1e3
     tri = np.asarray(fields.triangles)[:, :3]
+    mesh = Triangulation(pts[:, 0], pts[:, 1], tri)
     size = float(np.ptp(pts, axis=0).max())
+    outline = pts[_boundary_edges(tri)]
     n = min(count, len(model.modes))
-    p = pv.Plotter(off_screen=True, shape=(1, n), window_size=list(window_size), border=False)
-    p.set_background("white")
+    fig = _figure(3.4 * n, 3.1)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.86, wspace=0.0)
     for k in range(n):
-        p.subplot(0, k)
         w = np.asarray(shapes[f"mode_{k + 1}"], float)
-        scale = 0.25 * size / max(float(np.abs(w).max()), 1e-300)
-        flat = _surface(pv, pts, tri)
-        warped = _surface(pv, pts, tri, z=w * scale)
-        warped.point_data["deflection"] = w / max(float(np.abs(w).max()), 1e-300)
-        p.add_mesh(flat, style="wireframe", color="#bbbbbb", line_width=0.3, opacity=0.4)
-        p.add_mesh(warped, scalars="deflection", cmap="coolwarm", clim=[-1, 1],
-                   show_scalar_bar=False, smooth_shading=True)
+        w = w / max(float(np.abs(w).max()), 1e-300)
         m = model.modes[k]
-        p.add_text(f"{title} mode {k + 1}\n{m.frequency_hz:.0f} Hz, {m.mode_type}",
-                   font_size=9, color="black")
-        _off_axis(p, flat.center, size)
-    return _screenshot(p, f"the {title} modes")
+        ax = fig.add_subplot(1, n, k + 1, projection="3d", computed_zorder=False)
+        surf = ax.plot_trisurf(mesh, 0.25 * size * w, cmap="coolwarm", vmin=-1.0, vmax=1.0,
+                               linewidth=0.0, antialiased=False, shade=False, zorder=1)
+        surf.set_array(w[tri].mean(axis=1))
+        ax.add_collection3d(Line3DCollection(
+            [np.column_stack([e, np.zeros(2)]) for e in outline], colors="0.55",
+            linewidths=0.6, zorder=0))
+        nodal = nodal_segments(pts, tri, w)
+        if len(nodal):
+            ax.add_collection3d(Line3DCollection(
+                [np.column_stack([sg, np.zeros(2)]) for sg in nodal], colors="k",
+                linewidths=1.2, zorder=2))
+        ax.view_init(elev=VIEW_ELEVATION_DEG, azim=VIEW_AZIMUTH_DEG)
+        ax.set_box_aspect((np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 0.5 * size), zoom=1.35)
+        ax.set_axis_off()
+        ax.set_title(f"{title} mode {k + 1}\n{m.frequency_hz:.0f} Hz, {m.mode_type}",
+                     fontsize=9, y=0.98)
+    fig.text(0.5, 0.01, "deflection: red up, blue down (normalised, exaggerated); grey: flat "
+             "planform; black: nodal lines", ha="center", va="bottom", fontsize=8)
+    return _png(fig, f"the {title} modes")
 
 
-def _field_scalars(grid) -> str | None:
+def _field_scalars(mesh) -> tuple[str | None, np.ndarray | None]:
     """A speed-like point array: a scalar named *speed*, else the magnitude of a vector."""
-    names = list(grid.point_data)
-    for name in names:
-        if "speed" in name and np.asarray(grid.point_data[name]).ndim == 1:
-            return name
-    for name in names:
-        arr = np.asarray(grid.point_data[name])
+    data = mesh.point_data
+    for name, arr in data.items():
+        if "speed" in name and np.asarray(arr).ndim == 1:
+            return name, np.asarray(arr, float)
+    for name, arr in data.items():
+        arr = np.asarray(arr, float)
         if arr.ndim == 2 and arr.shape[1] in (2, 3):
-            grid.point_data[f"|{name}|"] = np.linalg.norm(arr, axis=1)
-            return f"|{name}|"
-    return names[0] if names else None
+            return f"|{name}|", np.linalg.norm(arr, axis=1)
+    for name, arr in data.items():
+        return name, np.asarray(arr, float)
+    return None, None
 
 
-def render_field(mesh, *, title: str, focus=None, window_size=(520, 400)) -> bytes:
-    """A 2D flow field (meshio mesh, section coordinates) seen square-on, parallel projection,
-    coloured by speed; ``focus = (x0, x1, y0, y1)`` [m] frames the gap (else the whole field)."""
-    pv = _pyvista()
-    grid = pv.from_meshio(mesh)
-    scalars = _field_scalars(grid)
-    p = pv.Plotter(off_screen=True, window_size=list(window_size))
-    p.set_background("white")
-    p.add_mesh(grid, scalars=scalars, cmap="viridis", show_scalar_bar=scalars is not None,
-               scalar_bar_args={"title": scalars or "", "vertical": True, "position_x": 0.86,
-                                "position_y": 0.1, "height": 0.75, "width": 0.07,
-                                "color": "black", "title_font_size": 12,
-                                "label_font_size": 11})
-    p.add_text(title, font_size=8, color="black")
-    x0, x1, y0, y1 = focus if focus is not None else grid.bounds[:4]
-    x1 += 0.3 * (x1 - x0)                     # room on the right for the colour bar
-    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    p.enable_parallel_projection()
-    p.camera_position = [(cx, cy, 10.0 * max(x1 - x0, y1 - y0)), (cx, cy, 0.0), (0, 1, 0)]
-    aspect = window_size[0] / window_size[1]
-    p.camera.parallel_scale = 0.5 * max(y1 - y0, (x1 - x0) / aspect) * 1.05
-    return _screenshot(p, title)
+def _triangles(mesh) -> np.ndarray:
+    """The cells of a meshio mesh as triangles (quads split along a diagonal)."""
+    out = []
+    for block in mesh.cells:
+        data = np.asarray(block.data)
+        if block.type == "triangle":
+            out.append(data[:, :3])
+        elif block.type == "quad":
+            out += [data[:, [0, 1, 2]], data[:, [0, 2, 3]]]
+    if not out:
+        raise RenderError("flow field: no triangle or quad cells to draw")
+    return np.vstack(out)
+
+
+def render_field(mesh, *, title: str, focus=None) -> bytes:
+    """A 2D flow field (meshio mesh, section coordinates) seen square-on, coloured by speed;
+    ``focus = (x0, x1, y0, y1)`` [m] frames the gap (else the whole field)."""
+    from matplotlib.tri import Triangulation
+
+    pts = np.asarray(mesh.points, float)[:, :2] * 1e3
+    tri = _triangles(mesh)
+    name, values = _field_scalars(mesh)
+    x0, x1, y0, y1 = (np.asarray(focus, float) * 1e3 if focus is not None else
+                      (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max()))
+    height = 3.0                                    # axes height [in]; width from the aspect
+    width = min(max(height * (x1 - x0) / (y1 - y0), 1.5), 6.0)
+    left, right, bottom, top = 0.6, 1.05, 0.45, 0.3
+    fig = _figure(left + width + right, bottom + height + top)
+    W, H = fig.get_size_inches()
+    ax = fig.add_axes((left / W, bottom / H, width / W, height / H))
+    cax = fig.add_axes(((left + width + 0.15) / W, bottom / H, 0.14 / W, height / H))
+    grid = Triangulation(pts[:, 0], pts[:, 1], tri)
+    if values is None:
+        ax.triplot(grid, color="0.3", lw=0.2)
+        cax.set_axis_off()
+    else:
+        shown = ax.tripcolor(grid, values, shading="gouraud", cmap="viridis")
+        fig.colorbar(shown, cax=cax).set_label(name, fontsize=8)
+        cax.tick_params(labelsize=7)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    _mm_axes(ax)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize=8)
+    return _png(fig, title)

@@ -72,18 +72,18 @@ def test_bad_input_exits_2_with_one_message_and_no_output(name, tmp_path, stage_
 
 
 def test_no_rendering_fails_cleanly(cold_run, coarse_case, tmp_path, monkeypatch):
-    """A renderer that returns a flat picture (no working OpenGL) stops the run with one
+    """A drawing that comes back as one flat colour (a broken canvas) stops the run with one
     message pointing at --no-figures; nothing is written."""
     import shutil
 
     import numpy as np
-    import pyvista
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     cache = tmp_path / "cache"
     for stage in ("geometry", "mesh", "modes", "flow"):        # renders are not cached here
         shutil.copytree(cold_run.cache / stage, cache / stage)
-    monkeypatch.setattr(pyvista.Plotter, "screenshot",
-                        lambda self, *a, **k: np.zeros((300, 400, 3), np.uint8))
+    monkeypatch.setattr(FigureCanvasAgg, "buffer_rgba",
+                        lambda self: np.full((300, 400, 4), 255, np.uint8))
     out = tmp_path / "out"
     run = run_cli(coarse_case, out, cache)
     assert run.code == 2

@@ -5,9 +5,10 @@ results.json, CSVs, meshes and fields.
 :func:`write_outputs` into a staging folder that replaces the output folder in one rename
 (:mod:`reedsim.report.publish`).
 Figures of the meshes, the modes and the flow fields (matplotlib, :mod:`reedsim.report.render`)
-depend only on the cached geometry, FEM and flow results and are cached with them; the matplotlib figures of the cycle are cached
-under a hash of the exact data they draw (:func:`reedsim.report.plots.cycle_figure_data`)
-and the matplotlib version, so a warm run neither imports matplotlib nor draws.
+depend only on the cached geometry, FEM and flow results and are cached with them; the
+figures of the cycle are cached under a hash of the exact data they draw
+(:func:`reedsim.report.plots.cycle_figure_data`); every figure key holds the matplotlib
+version, so a warm run neither imports matplotlib nor draws.
 """
 
 from __future__ import annotations
@@ -130,9 +131,11 @@ def build_images(result, ctx) -> dict:
                                 f"{valve} reed: first plate modes, warped (exaggerated) and "
                                 "coloured by deflection (off-axis view), nodal lines black"))
         ctx.progress.step(f"render {valve} modes")
-        for lift, png in pngs.get("fields", ()):
-            images["flow"].append((png, f"{valve} flow field at {lift * 1e3:.2f} mm",
-                                   f"{valve}: flow field at lift {lift * 1e3:.2f} mm"))
+        if "fields" in pngs:
+            lifts = ", ".join(f"{lift * 1e3:.2f}" for lift in pngs["fields"]["lifts_m"])
+            images["flow"].append((pngs["fields"]["png"], f"{valve} flow fields at {lifts} mm",
+                                   f"{valve}: flow field coloured by speed at lifts {lifts} mm "
+                                   "(one colour scale)"))
     key = stage_key("flow-plots", flows=dict(result.flows.keys),
                     matplotlib=_matplotlib_version(), format=RENDER_FORMAT)
     images["flow"] += ctx.cached("render", "flow plots", key, lambda: _flow_plots(result),
@@ -183,11 +186,11 @@ def _renders_from_plain(tree) -> dict:
     out = {name: check_png(p.field(tree, name, "renders"), f"renders.{name}")
            for name in ("mesh", "modes")}
     if "fields" in tree:
-        out["fields"] = []
-        for i, item in enumerate(p.sequence(tree["fields"], "renders.fields")):
-            lift, blob = p.sequence(item, f"renders.fields[{i}]", length=2)
-            out["fields"].append((p.number(lift, f"renders.fields[{i}]"),
-                                  check_png(blob, f"renders.fields[{i}]")))
+        fields = tree["fields"]
+        if not isinstance(fields, dict) or set(fields) != {"lifts_m", "png"}:
+            raise p.PlainDataError("renders.fields: expected the fields lifts_m and png")
+        out["fields"] = {"lifts_m": list(p.numbers(fields["lifts_m"], "renders.fields.lifts_m")),
+                         "png": check_png(fields["png"], "renders.fields.png")}
     if set(tree) - {"mesh", "modes", "fields"}:
         raise p.PlainDataError(f"renders: unexpected fields {sorted(set(tree))}")
     return out
@@ -217,7 +220,7 @@ CYCLE_FIGURES = Codec("report.cycle_figures", lambda value: value, _cycle_figure
 
 
 def _render_valve(result, valve: str) -> dict:
-    from reedsim.report.render import render_field, render_mesh, render_modes
+    from reedsim.report.render import render_fields, render_mesh, render_modes
 
     out = {"mesh": render_mesh(result.meshes.valves[valve], title=valve),
            "modes": render_modes(result.modes.valves[valve], title=valve)}
@@ -227,11 +230,11 @@ def _render_valve(result, valve: str) -> dict:
         if flow.table.section == "planar":
             half -= 0.25 * flow.table.port_diameter_m        # W_2D = W - d / 2
         picks = sorted({0, len(flow.fields) // 2, len(flow.fields) - 1})
-        out["fields"] = []
-        for i in picks:
-            lift, mesh = flow.fields[i]
-            focus = (0.0, 1.7 * half, -0.9 * half, lift + 0.9 * half)
-            out["fields"].append((lift, render_field(
-                mesh, title=f"{valve}, {flow.table.backend}, lift {lift * 1e3:.2f} mm",
-                focus=focus)))
+        shown = [flow.fields[i] for i in picks]
+        out["fields"] = {"lifts_m": [float(lift) for lift, _ in shown],
+                         "png": render_fields(
+                             shown, title=f"{valve}: {flow.table.backend} flow field, "
+                             "speed (section coordinates)",
+                             focus=lambda lift: (0.0, 1.7 * half, -0.9 * half,
+                                                 lift + 0.9 * half))}
     return out

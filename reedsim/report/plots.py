@@ -227,7 +227,9 @@ def mass_flow(result) -> bytes:
 
 def flow_coefficients(result) -> bytes:
     """Cd_port = A_ef / A_port and Cf = A_fe / A_port against lift / d, each backend."""
-    fig, axes = _figure(7.6, 3.8, ncols=2)
+    fig, axes = _figure(7.6, 3.8, ncols=2, margins={"left": 0.09, "right": 0.99,
+                                                    "bottom": 0.13, "top": 0.92,
+                                                    "wspace": 0.3})
     for i, valve in enumerate(VALVE_NAMES):
         table = result.flows.valves[valve].table
         analytic = result.valves.routes["analytic"][valve].flow

@@ -198,34 +198,43 @@ def _triangles(mesh) -> np.ndarray:
     return np.vstack(out)
 
 
-def render_field(mesh, *, title: str, focus=None) -> bytes:
-    """A 2D flow field (meshio mesh, section coordinates) seen square-on, coloured by speed;
-    ``focus = (x0, x1, y0, y1)`` [m] frames the gap (else the whole field)."""
+def render_fields(fields, *, title: str, focus) -> bytes:
+    """2D flow fields at a few lifts (``[(lift_m, meshio mesh)]``, section coordinates), side
+    by side, seen square-on and coloured by speed on one colour scale; ``focus(lift_m) ->
+    (x0, x1, y0, y1)`` [m] frames the gap at that lift."""
     from matplotlib.tri import Triangulation
 
-    pts = np.asarray(mesh.points, float)[:, :2] * 1e3
-    tri = _triangles(mesh)
-    name, values = _field_scalars(mesh)
-    x0, x1, y0, y1 = (np.asarray(focus, float) * 1e3 if focus is not None else
-                      (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max()))
-    height = 3.0                                    # axes height [in]; width from the aspect
-    width = min(max(height * (x1 - x0) / (y1 - y0), 1.5), 6.0)
-    left, right, bottom, top = 0.6, 1.05, 0.45, 0.3
-    fig = _figure(left + width + right, bottom + height + top)
+    frames = [np.asarray(focus(lift), float) * 1e3 for lift, _ in fields]
+    scalars = [_field_scalars(mesh) for _, mesh in fields]
+    names = {name for name, _ in scalars if name is not None}
+    high = max((float(np.max(v)) for _, v in scalars if v is not None), default=1.0)
+    height = 2.6                                    # axes height [in]; widths from the aspect
+    widths = [min(max(height * (x1 - x0) / (y1 - y0), 1.2), 5.0) for x0, x1, y0, y1 in frames]
+    left, gap, right, bottom, top = 0.5, 0.3, 1.0, 0.45, 0.5
+    fig = _figure(left + sum(widths) + gap * (len(widths) - 1) + right, bottom + height + top)
     W, H = fig.get_size_inches()
-    ax = fig.add_axes((left / W, bottom / H, width / W, height / H))
-    cax = fig.add_axes(((left + width + 0.15) / W, bottom / H, 0.14 / W, height / H))
-    grid = Triangulation(pts[:, 0], pts[:, 1], tri)
-    if values is None:
-        ax.triplot(grid, color="0.3", lw=0.2)
-        cax.set_axis_off()
-    else:
-        shown = ax.tripcolor(grid, values, shading="gouraud", cmap="viridis")
-        fig.colorbar(shown, cax=cax).set_label(name, fontsize=8)
+    x = left
+    shown = None
+    for (lift, mesh), (_name, values), (x0, x1, y0, y1), w in zip(fields, scalars, frames,
+                                                                 widths, strict=True):
+        ax = fig.add_axes((x / W, bottom / H, w / W, height / H))
+        x += w + gap
+        pts = np.asarray(mesh.points, float)[:, :2] * 1e3
+        grid = Triangulation(pts[:, 0], pts[:, 1], _triangles(mesh))
+        if values is None:
+            ax.triplot(grid, color="0.3", lw=0.2)
+        else:
+            shown = ax.tripcolor(grid, values, shading="gouraud", cmap="viridis", vmin=0.0,
+                                 vmax=high)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        _mm_axes(ax)
+        if ax is not fig.axes[0]:
+            ax.set_ylabel("")
+        ax.set_title(f"lift {lift * 1e3:.2f} mm", fontsize=8)
+    if shown is not None:
+        cax = fig.add_axes(((x - gap + 0.15) / W, bottom / H, 0.14 / W, height / H))
+        fig.colorbar(shown, cax=cax).set_label(", ".join(sorted(names)), fontsize=8)
         cax.tick_params(labelsize=7)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    _mm_axes(ax)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(title, fontsize=8)
+    fig.suptitle(title, fontsize=9, y=1.0 - 0.06 / H, va="top")
     return _png(fig, title)

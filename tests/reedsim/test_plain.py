@@ -88,6 +88,20 @@ def test_flow_result_round_trips_exactly(results):
     for (l0, m0), (l1, m1) in zip(f0.fields, f.fields, strict=True):
         assert l0 == l1 and np.array_equal(m0.points, m1.points)
         assert set(m0.point_data) == set(m1.point_data)
+    # the free streamlines the report draws (issue 16): kept bit for bit
+    assert len(f.curves) == len(f0.curves) == 2
+    for (l0, c0), (l1, c1) in zip(f0.curves, f.curves, strict=True):
+        assert l0 == l1 and set(c0) == set(c1) == {"free_streamline_a", "free_streamline_b"}
+        assert all(c0[k].tobytes() == c1[k].tobytes() for k in c0)
+
+
+def test_flow_entry_written_before_the_curves_reads_without_them(results):
+    """An entry of an earlier version (no ``curves``) is still a hit, with no curves: the
+    report solves what it draws (tests/reedsim/test_report_figures.py)."""
+    tree = plain.unpack(plain.pack(codecs.FLOW.to_plain(results["flow"])))
+    del tree["curves"]
+    f = codecs.FLOW.from_plain(tree)
+    assert f.curves == () and f.table.to_dict() == results["flow"].table.to_dict()
 
 
 @pytest.mark.parametrize("name, path, bad", [
@@ -101,6 +115,8 @@ def test_flow_result_round_trips_exactly(results):
     ("modes", ("modes", 0, "mode_type"), "evil"),
     ("flow", ("table", "lift_m"), "shape"),
     ("flow", ("fields", 0, "mesh", "cells", 0, "type"), "polyhedron"),
+    ("flow", ("curves", 0, "curves", "free_streamline_a"), "shape"),
+    ("flow", ("curves", 0, "lift_m"), "nan"),
 ])
 def test_readers_refuse_a_wrong_field(results, name, path, bad):
     from reedcore.errors import ReedsimError
@@ -115,6 +131,8 @@ def test_readers_refuse_a_wrong_field(results, name, path, bad):
         bad[0, 0] = 10**9
     elif bad == "shape":
         bad = old.reshape(-1)[:-1] if old.ndim == 1 else old[:, :1]
+    elif bad == "nan" and not isinstance(old, np.ndarray):
+        bad = math.nan
     elif bad == "nan":
         bad = old.copy()
         bad[0, 0] = math.nan

@@ -261,6 +261,8 @@ def flow_sections(result, *, n_lifts: int = 3) -> bytes | None:
     The free streamlines are the ones the flow stage kept with its result
     (``FlowResult.curves``); only a flow entry cached before they were kept has them solved
     again here."""
+    from matplotlib.collections import LineCollection
+
     from geometry.sections import flow_section
 
     valves = [v for v in VALVE_NAMES if result.flows.valves[v].table.backend == "potential"]
@@ -291,10 +293,13 @@ def flow_sections(result, *, n_lifts: int = 3) -> bytes | None:
             s = flow_section(table.section, lift_m=lift, **geometry)
             v = np.vstack([s.vertices_m, s.vertices_m[:1]]) * 1e3
             ax.fill(v[:, 0], v[:, 1], color="#dbe9f6", lw=0)
-            for i, tag in enumerate(s.edge_tags):
-                seg = v[i:i + 2]
-                ax.plot(seg[:, 0], seg[:, 1], color="k" if tag not in ("inlet", "outlet",
-                        "symmetry") else "0.6", lw=1.2 if tag == "reed" else 0.8)
+            # walls black (the reed thicker), open boundaries grey: one collection each
+            edges = np.stack([v[:-1], v[1:]], axis=1)
+            tags = np.asarray(s.edge_tags)
+            ax.add_collection(LineCollection(
+                edges, colors=["0.6" if t in ("inlet", "outlet", "symmetry") else "k"
+                               for t in tags],
+                linewidths=np.where(tags == "reed", 1.2, 0.8)))
             for line in _free_streamlines(kept.get(lift), s, valve, lift):
                 ax.plot(line[:, 0] * 1e3, line[:, 1] * 1e3, color="C3", lw=1.0)
             half = 0.5 * s.reed_width_m * 1e3

@@ -16,6 +16,7 @@ have two cores. The sweep tables (in-process, LocalCluster, external scheduler) 
 identical and have no failed point, always.
 
 ``--quick`` (CI): 100 sweep points, 2 repeats, no empty-cache or first-run ``reedsim run``.
+``--no-sweep``: the command figures only (with the empty-cache runs unless ``--quick``).
 
 A warm ``reedsim cycle`` reads its cycle and entitlement from the stage cache (the one the
 warm-up run fills) and imports no numba; its figure is checked on CPU time and on wall time.
@@ -44,9 +45,10 @@ TARGETS = {  # figure: (target, direction, unit, checked in CI)
     "cycle_warm_cpu_s": (1.0, "max", "s", True),    # cached cycle, no numba: 0.4-0.5 s
     "cycle_warm_wall_s": (1.0, "max", "s", True),   # the issue's figure (wall)
     "run_warm_cpu_s": (2.0, "max", "s", True),
-    "run_empty_cache_cpu_s": (10.0, "max", "s", False),
+    # within 2x since the report draws without VTK (9.9-12 s CPU, 0.32 GB at load 7-9)
+    "run_empty_cache_cpu_s": (10.0, "max", "s", True),
     "run_first_after_install_cpu_s": (20.0, "max", "s", False),
-    "run_empty_cache_peak_memory_gb": (0.4, "max", "GB", False),
+    "run_empty_cache_peak_memory_gb": (0.4, "max", "GB", True),
     "sweep_1_worker_points_per_cpu_s": (60.0, "min", "points/s", False),
     # a quick sweep is too short for two workers to pay for their start-up: 0.5-0.9x today
     "sweep_2_workers_speedup": (1.8, "min", "x", False),
@@ -107,6 +109,9 @@ def command_figures(repeats: int, quick: bool) -> dict:
                                   "--no-figures"]) for i in range(repeats)]
             fig["run_empty_cache_no_figures"] = {
                 k: min(e[k] for e in bare) for k in ("cpu_s", "wall_s", "peak_memory_gb")}
+            # what the report's figures cost (CPU, the same runs' minima)
+            fig["run_empty_cache"]["figures_cpu_s"] = (
+                fig["run_empty_cache"]["cpu_s"] - fig["run_empty_cache_no_figures"]["cpu_s"])
             env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp / "numba"),
                        REEDSIM_CACHE_DIR=str(tmp / "user-cache"))
             fig["run_first_after_install"] = _child(
@@ -186,12 +191,15 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=None)
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--no-sweep", action="store_true")
     args = ap.parse_args(argv)
     repeats = args.repeats or (2 if args.quick else 3)
     points = args.points or (100 if args.quick else 400)
     load_start = os.getloadavg()[0]
     raw = command_figures(repeats, args.quick)
-    sweep = sweep_figures(points, repeats, args.scheduler)
+    sweep = {"load_average_before": load_start, "failed_points": 0, "identical_tables": True,
+             "skipped": True} if args.no_sweep else sweep_figures(points, repeats,
+                                                                    args.scheduler)
     values = {f"{k}_cpu_s": v["cpu_s"] for k, v in raw.items()}
     values["cycle_warm_wall_s"] = raw["cycle_warm"]["wall_s"]
     if "run_empty_cache" in raw:

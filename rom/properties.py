@@ -177,10 +177,7 @@ def rating_properties(fluid, *, evaporating_temperature_k, condensing_temperatur
 
     try:
         st = CP.AbstractState("HEOS", fluid)
-        st.update(CP.QT_INPUTS, 1.0, evaporating_temperature_k)
-        ps = st.p()
-        st.update(CP.QT_INPUTS, 1.0, condensing_temperature_k)
-        pd = st.p()
+        ps, pd = _dew_pressures(st, CP, evaporating_temperature_k, condensing_temperature_k)
         _on_saturation_line(st, CP, ps, suction_temperature_k, 1.0, "suction gas temperature")
         rho1, h1, s1, t1 = st.rhomass(), st.hmass(), st.smass(), st.T()
         saturated = _on_saturation_line(st, CP, pd, liquid_temperature_k, 0.0,
@@ -200,6 +197,40 @@ def rating_properties(fluid, *, evaporating_temperature_k, condensing_temperatur
         liquid_temperature_k=t_liq, liquid_saturated=1.0 if saturated else 0.0,
         isentropic_discharge_enthalpy_j_kg=h2s, inlet_temperature_k=inlet_temperature_k,
         gas_constant_j_kg_k=r_gas, **values)
+
+
+def _dew_pressures(st, CP, evaporating_temperature_k, condensing_temperature_k):
+    """The suction and discharge pressures: saturation pressures at the two dew points."""
+    st.update(CP.QT_INPUTS, 1.0, evaporating_temperature_k)
+    ps = st.p()
+    st.update(CP.QT_INPUTS, 1.0, condensing_temperature_k)
+    return ps, st.p()
+
+
+def compression_states(fluid, *, evaporating_temperature_k, condensing_temperature_k,
+                       inlet_temperature_k) -> tuple[dict, dict]:
+    """The gas entering the cylinder, ``(p_s, T_inlet)``, and leaving it after isentropic
+    compression, ``(p_d, s_inlet)``: pressure, temperature, density, viscosity and
+    ``kappa = cp / cv`` of each (CoolProp HEOS; pressures at the dew points as in
+    :func:`rating_properties`). For estimates made before any cycle is run (the operating
+    port Reynolds number of the flow tables); a state CoolProp cannot evaluate is a
+    :class:`ModelError`."""
+    from CoolProp import CoolProp as CP
+
+    def values(st):
+        return dict(pressure_pa=st.p(), temperature_k=st.T(), density_kg_m3=st.rhomass(),
+                    viscosity_pa_s=st.viscosity(), kappa=st.cpmass() / st.cvmass())
+
+    try:
+        st = CP.AbstractState("HEOS", fluid)
+        ps, pd = _dew_pressures(st, CP, evaporating_temperature_k, condensing_temperature_k)
+        st.update(CP.PT_INPUTS, ps, inlet_temperature_k)
+        inlet, s1 = values(st), st.smass()
+        st.update(CP.PSmass_INPUTS, pd, s1)
+        return inlet, values(st)
+    except ValueError as exc:
+        raise ModelError(f"refrigerant {fluid!r}: CoolProp cannot evaluate the compression "
+                         f"from {inlet_temperature_k:.2f} K ({exc})") from None
 
 
 def _inlet_values(st, CP, ps, inlet_temperature_k) -> dict:

@@ -122,25 +122,17 @@ def _estimate(fluid, te, tc, t_inlet, bore, stroke, rod, clearance, speed_hz):
 
 
 def _estimate_coolprop(fluid, te, tc, t_inlet, bore, stroke, rod, clearance, speed_hz):
-    from CoolProp import CoolProp as CP
-
+    from rom.errors import ModelError
     from rom.kinematics import Kinematics
+    from rom.properties import compression_states
 
     try:
-        st = CP.AbstractState("HEOS", fluid)
-        st.update(CP.QT_INPUTS, 1.0, te)
-        ps = st.p()
-        st.update(CP.QT_INPUTS, 1.0, tc)
-        pd = st.p()
-        st.update(CP.PT_INPUTS, ps, t_inlet)
-        rho1, s1, mu1 = st.rhomass(), st.smass(), st.viscosity()
-        kappa1 = st.cpmass() / st.cvmass()
-        st.update(CP.PSmass_INPUTS, pd, s1)
-        rho2, t2, mu2 = st.rhomass(), st.T(), st.viscosity()
-        kappa2 = st.cpmass() / st.cvmass()
-    except ValueError as exc:
-        raise CaseError(f"refrigerant {fluid!r}: CoolProp cannot evaluate the operating "
-                        f"port flow ({exc})") from None
+        inlet, outlet = compression_states(fluid, evaporating_temperature_k=te,
+                                           condensing_temperature_k=tc,
+                                           inlet_temperature_k=t_inlet)
+    except ModelError as exc:
+        raise CaseError(f"operating port flow: {exc}") from None
+    rho1, rho2 = inlet["density_kg_m3"], outlet["density_kg_m3"]
     kin = Kinematics(bore, stroke, rod, clearance)
     v_max = clearance + kin.swept_volume_m3
     v_suction_opens = clearance * rho2 / rho1
@@ -153,11 +145,9 @@ def _estimate_coolprop(fluid, te, tc, t_inlet, bore, stroke, rod, clearance, spe
     frac_s, frac_d = (math.pi - th_s) / (2 * math.pi), th_d / (2 * math.pi)
     return {
         "suction": dict(mass_flow_kg_s=mass * speed_hz / frac_s, open_fraction=frac_s,
-                        pressure_pa=ps, temperature_k=t_inlet, density_kg_m3=rho1,
-                        viscosity_pa_s=mu1, kappa=kappa1),
+                        **inlet),
         "discharge": dict(mass_flow_kg_s=mass * speed_hz / frac_d, open_fraction=frac_d,
-                          pressure_pa=pd, temperature_k=t2, density_kg_m3=rho2,
-                          viscosity_pa_s=mu2, kappa=kappa2),
+                          **outlet),
     }
 
 

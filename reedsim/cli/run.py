@@ -34,6 +34,10 @@ def add_arguments(parser) -> None:
                              "~/.cache/reedsim/stages)")
     parser.add_argument("--no-figures", action="store_true",
                         help="numeric report only (no rendering, no plots)")
+    parser.add_argument("--renderer", choices=("matplotlib", "pyvista"), default="matplotlib",
+                        help="how the mode figures are drawn: matplotlib (default) or an "
+                             "offscreen pyvista/VTK scene (smooth-shaded; about 1.5 s and "
+                             "190 MB more)")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the output folder even if it holds files reedsim did "
                              "not write (they are deleted)")
@@ -71,7 +75,8 @@ def run(args) -> int:
         progress = pipeline.NullProgress() if args.quiet else StageProgress()
         t0 = time.perf_counter()
         result = report.run(case, args.out, cache=cache, progress=progress,
-                            figures=not args.no_figures, overwrite=args.overwrite)
+                            figures=not args.no_figures, overwrite=args.overwrite,
+                            renderer=args.renderer)
         if not args.quiet:
             s = result.primary.summary()
             sys.stdout.write(

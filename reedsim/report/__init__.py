@@ -43,10 +43,13 @@ logger = logging.getLogger(__name__)
 REPORT_NAME = "report.html"
 TEXT_REPORT_NAME = "report.txt"
 RESULTS_NAME = "results.json"
+#: how the mode figures are drawn: matplotlib (default, no VTK window) or pyvista (VTK)
+RENDERERS = ("matplotlib", "pyvista")
 
 
 def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
-        progress=None, figures: bool = True, overwrite: bool = False) -> PipelineResult:
+        progress=None, figures: bool = True, overwrite: bool = False,
+        renderer: str = "matplotlib") -> PipelineResult:
     """Run the pipeline and write the report folder ``out_dir`` (all or nothing).
 
     Everything is written into a staging folder beside ``out_dir`` which then replaces it
@@ -61,7 +64,8 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     ctx = Context(cache=cache, progress=progress or NullProgress())
     try:
         result = compute(case, ctx=ctx)
-        write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start)
+        write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start,
+                      renderer=renderer)
         write_manifest(staging, __version__)
         publish(staging, out)
     except BaseException:
@@ -71,8 +75,9 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
 
 
 def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
-                  t_start: float | None = None) -> list[str]:
-    """Write every output of ``result`` into ``folder``; returns the file names."""
+                  t_start: float | None = None, renderer: str = "matplotlib") -> list[str]:
+    """Write every output of ``result`` into ``folder``; returns the file names.
+    ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK)."""
     from reedsim.report.files import (
         results_dict,
         write_fields,
@@ -95,7 +100,7 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     ctx.progress.step("meshes")
     files += write_fields(result, folder, ctx=ctx)
     ctx.progress.step("fields")
-    images = build_images(result, ctx) if figures else None
+    images = build_images(result, ctx, renderer=renderer) if figures else None
     files += [REPORT_NAME, TEXT_REPORT_NAME, RESULTS_NAME]
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
                         total_seconds=time.perf_counter() - t_start,
@@ -111,18 +116,23 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     return files
 
 
-def build_images(result, ctx) -> dict:
+def build_images(result, ctx, *, renderer: str = "matplotlib") -> dict:
     """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``."""
     from reedsim.report import plots
     from reedsim.report.render import RENDER_FORMAT
 
     images = {"mesh": [], "modes": [], "flow": [], "motion": [], "cycle": []}
     for valve in VALVE_NAMES:
+        extra = {}
+        if renderer == "pyvista":       # the default's keys stay as they were
+            from reedsim.report.render_vtk import pyvista_version
+
+            extra = {"renderer": renderer, "pyvista": pyvista_version()}
         key = stage_key("render", modes=result.modes.keys[valve],
                         flow=result.flows.keys[valve], matplotlib=_matplotlib_version(),
-                        format=RENDER_FORMAT)
+                        format=RENDER_FORMAT, **extra)
         pngs = ctx.cached("render", f"{valve} renders", key,
-                          lambda v=valve: _render_valve(result, v), RENDERS)
+                          lambda v=valve: _render_valve(result, v, renderer), RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",
                                f"{valve} reed: mesh on the planform with port disk, seat land "
                                "and clamp line"))
@@ -219,9 +229,11 @@ FLOW_PLOTS = Codec("report.flow_plots", lambda value: value, _flow_plots_from_pl
 CYCLE_FIGURES = Codec("report.cycle_figures", lambda value: value, _cycle_figures_from_plain)
 
 
-def _render_valve(result, valve: str) -> dict:
+def _render_valve(result, valve: str, renderer: str = "matplotlib") -> dict:
     from reedsim.report.render import render_fields, render_mesh, render_modes
 
+    if renderer == "pyvista":
+        from reedsim.report.render_vtk import render_modes
     out = {"mesh": render_mesh(result.meshes.valves[valve], title=valve),
            "modes": render_modes(result.modes.valves[valve], title=valve)}
     flow = result.flows.valves[valve]

@@ -30,7 +30,7 @@ from reedsim.report.tables import (
 from reedsim.report.text import cycle_traces_csv
 
 VERSION_PACKAGES = ("numpy", "scipy", "numba", "CoolProp", "scikit-fem", "gmsh", "meshio",
-                    "matplotlib")
+                    "matplotlib", "pyvista", "vtk")
 
 
 @functools.cache

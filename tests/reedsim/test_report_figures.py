@@ -109,3 +109,41 @@ def test_flow_sections_figure_draws_the_kept_curves_without_solving(flow_result,
     again = plots.flow_sections(old)
     assert len(calls) == 2 * 3                 # two valves, three lifts each
     assert again == kept and kept.startswith(b"\x89PNG")
+
+
+def _modes_model():
+    """The plate modes of the coarse default suction reed (FEM stage, no cache)."""
+    from reedsim.pipeline import Context, geometry_stage, mesh_stage, modes_stage
+
+    case = casemod.from_text(case_text())
+    ctx = Context()
+    meshes = mesh_stage(case, geometry_stage(case, ctx=ctx), ctx=ctx)
+    return modes_stage(case, meshes, ctx=ctx).valves["suction"]
+
+
+def test_pyvista_renderer_draws_the_modes():
+    """``run --renderer pyvista``: the VTK scene of the modes is a real picture (not one flat
+    colour) with both signs of deflection (coolwarm: red up, blue down: the second mode of a
+    cantilever reed has a nodal line, so both colours must appear), and differs from the
+    matplotlib figure it replaces. Skips without offscreen OpenGL unless
+    ``REEDSIM_REQUIRE_VTK`` is set (CI)."""
+    import io
+    import os
+
+    from matplotlib.image import imread
+
+    from reedsim.report import render_vtk
+
+    model = _modes_model()
+    try:
+        png = render_vtk.render_modes(model, title="suction")
+    except render.RenderError as exc:
+        if os.environ.get("REEDSIM_REQUIRE_VTK"):
+            raise
+        pytest.skip(f"no offscreen VTK here: {exc}")
+    img = imread(io.BytesIO(png))[..., :3]
+    assert img.shape[:2] == (420, 1500)
+    red = (img[..., 0] > 0.6) & (img[..., 2] < 0.45)
+    blue = (img[..., 2] > 0.6) & (img[..., 0] < 0.45)
+    assert red.sum() > 500 and blue.sum() > 500    # a few hundred pixels of each sign
+    assert png != render.render_modes(model, title="suction")

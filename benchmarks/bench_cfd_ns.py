@@ -9,7 +9,14 @@ against one twice as fine in every direction (resolution x 2).
 The machine is shared: each figure is the CPU time of this process (min of ``--repeats``),
 given with the 1-minute load average during the measurement.
 
-Run: python benchmarks/bench_cfd_ns.py [--quick] [--repeats N]
+Table mode (``--table``, issue 11 item 6, warm start): the default axisymmetric tables of both
+valves at Re 500 (suction 10 lifts to 0.4 d, discharge 10 lifts to the 1 mm stop), once with the
+continuation in lift (``warm_start=True``, the default) and once cold (every lift by
+continuation in Re from Stokes flow): CPU time per table and per lift, the largest relative
+difference of A_ef and A_fe between the two, and the retry used at each lift. Written to
+``benchmarks/results_cfd_ns_table.json`` as well as printed.
+
+Run: python benchmarks/bench_cfd_ns.py [--quick] [--repeats N] | [--table]
 """
 
 from __future__ import annotations
@@ -83,7 +90,60 @@ def _convergence(h_over_rp):
             "cpu_seconds_fine": dt}
 
 
+STOPS = {"suction": None, "discharge": 1e-3}
+TABLE_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results_cfd_ns_table.json")
+
+
+def _table(valve, warm):
+    from cfd import flow_table
+
+    d, w, s = VALVES[valve]
+    load = os.getloadavg()[0]
+    t0 = _cpu()
+    tab = flow_table("navier_stokes", port_diameter_m=d, reed_width_m=w, seat_land_width_m=s,
+                     section="axisymmetric", reynolds_number=RE, stop_lift_m=STOPS[valve],
+                     warm_start=warm, fields=False, workers=1)
+    cpu = _cpu() - t0
+    keys = ("newton_iterations", "grad_div", "warm_start_from_lift_m", "lift_steps",
+            "n_unknowns")
+    return tab, {"valve": valve, "warm_start": warm, "cpu_seconds": cpu,
+                 "cpu_seconds_per_lift": cpu / (len(tab.lift_m) - 1),
+                 "load_average_1min": load, "lift_m": list(map(float, tab.lift_m)),
+                 "cd_port": list(map(float, tab.cd)), "cf": list(map(float, tab.cf)),
+                 "lifts": [{k: i[k] for k in keys} for i in tab.info]}
+
+
+def table_main() -> int:
+    import numpy as np
+
+    out = {"benchmark": "cfd navier_stokes default axisymmetric tables at Re 500: warm start "
+                        "(continuation in lift) against cold (continuation in Re per lift)",
+           "reynolds_number": RE, "cores": 1, "tables": [], "comparison": [],
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    for valve in VALVES:
+        warm, row_w = _table(valve, True)
+        cold, row_c = _table(valve, False)
+        out["tables"] += [row_w, row_c]
+        out["comparison"].append({
+            "valve": valve, "speed_up_cpu": row_c["cpu_seconds"] / row_w["cpu_seconds"],
+            "max_rel_diff_effective_flow_area": float(np.max(np.abs(
+                warm.effective_flow_area_m2[1:] / cold.effective_flow_area_m2[1:] - 1.0))),
+            "max_rel_diff_effective_force_area": float(np.max(np.abs(
+                warm.effective_force_area_m2 / cold.effective_force_area_m2 - 1.0)))})
+    per_lift = max(t["cpu_seconds_per_lift"] for t in out["tables"] if t["warm_start"])
+    out["targets"] = {"cpu_seconds_per_lift": TARGET_S}
+    out["met"] = {"cpu_seconds_per_lift": bool(per_lift <= TARGET_S)}
+    text = json.dumps(out, indent=2)
+    with open(TABLE_JSON + ".tmp", "w") as fh:
+        fh.write(text + "\n")
+    os.replace(TABLE_JSON + ".tmp", TABLE_JSON)
+    print(text)
+    return 0
+
+
 def main(argv) -> int:
+    if "--table" in argv:
+        return table_main()
     quick = "--quick" in argv
     repeats = int(argv[argv.index("--repeats") + 1]) if "--repeats" in argv else 1
     if quick:

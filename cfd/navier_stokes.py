@@ -24,11 +24,20 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
 from cfd import navier_stokes_solver as core
 from cfd.navier_stokes_mesh import Refinement, mesh_polygon
+from cfd.navier_stokes_post import (  # noqa: F401  (re-exported: the module's public API)
+    DEVELOPED_FROM_SEAT,
+    _inlet_geometry,
+    outlet_pressure,
+    plenum_total_pressure,
+    reed_forces,
+    seat_plane_pressure,
+)
 from cfd.navier_stokes_solver import (
     FlowProblem,
     FlowSolution,
@@ -36,6 +45,7 @@ from cfd.navier_stokes_solver import (
     NavierStokesError,
     NewtonOptions,
 )
+from cfd.navier_stokes_warm import section_at_lift, transfer
 from cfd.registry import SectionFlow, port_area_3d, register_backend
 
 logger = logging.getLogger(__name__)
@@ -46,14 +56,18 @@ DEFAULT_REYNOLDS_NUMBER = 500.0
 #: accepted range: below, inertia-free Stokes flow (use a small Re anyway); above, steady
 #: laminar 2D solutions stop being credible for jets through reed gaps (docs/cfd.md)
 REYNOLDS_RANGE = (1e-3, 2000.0)
-#: developed part of the port passage starts this many port diameters upstream of the seat
-DEVELOPED_FROM_SEAT = 1.0
 #: grad-div coefficient gamma of the section solves (docs/cfd.md, "Nonlinear solve": without
 #: it the under-resolved free jet folds the steady branch below Re 400 at small lifts)
 GRAD_DIV = 1.0
 #: the grad-div term acts beyond the outer edge of the seat land, ramping up to gamma over
 #: this many port diameters; the port, the gap and the land are solved without it
 GRAD_DIV_RAMP = 0.2
+#: far-field grad-div coefficient of the retry after a stall (the smallest default discharge
+#: lift, h/Rp 0.049, reaches Re 500 with it; docs/cfd.md "Nonlinear solve")
+RETRY_GRAD_DIV = 3.0
+#: continuation in lift (warm start), lift ratio of one Newton step: first, largest, smallest
+#: (below it the lift is solved cold); docs/cfd.md "Warm start"
+WARM_LIFT_RATIO = (1.15, 1.35, 1.04)
 WALL_TAGS = ("wall", "seat", "reed")
 SYMMETRY_TAGS = ("symmetry", "axis")
 
@@ -100,6 +114,9 @@ class NavierStokesResult:
     newton_iterations: int
     wall_time_s: float
     solution: FlowSolution | None = field(default=None, repr=False, compare=False)
+    grad_div: float = GRAD_DIV  # far-field grad-div coefficient of the solve
+    warm_start_from_lift_m: float | None = None  # continuation in lift from this lift
+    lift_steps: int = 0  # Newton solves of that continuation (0: cold, continuation in Re)
 
     @property
     def port_area_m2(self) -> float:
@@ -193,17 +210,6 @@ def mesh_section(section, settings: MeshSettings | None = None):
     return pmesh
 
 
-def _inlet_geometry(mesh, axisymmetric):
-    """Half width a (nondim) and z of the inlet edge."""
-    f = mesh.boundaries["inlet"]
-    pts = mesh.p[:, mesh.facets[:, f].ravel()]
-    if np.ptp(pts[1]) > 1e-9:
-        raise NavierStokesError("the inlet edge must be horizontal (z = const, across the port)")
-    if abs(pts[0].min()) > 1e-9:
-        raise NavierStokesError("the inlet edge must start on the symmetry line / axis (x = 0)")
-    return float(pts[0].max()), float(pts[1].min())
-
-
 def _problem(mesh, axisymmetric, port_half_width=None, grad_div=GRAD_DIV):
     """Developed inflow with port mean velocity 1: over the port itself (``developed``) or, for
     a plenum-fed section, over the plenum's far boundary with the mean velocity scaled by the
@@ -243,112 +249,106 @@ def _far_field(mesh):
 
 
 # ---------------------------------------------------------------------------------------------
-# post-processing (non-dimensional)
+# cold and warm solves
 # ---------------------------------------------------------------------------------------------
 
 
-def seat_plane_pressure(sol: FlowSolution, *, reynolds_number: float) -> float:
-    """Section-mean pressure of the developed passage flow extrapolated to z = 0."""
-    mesh = sol.problem.mesh
-    axi = sol.problem.axisymmetric
-    a, z_in = _inlet_geometry(mesh, axi)
-    z_top = -DEVELOPED_FROM_SEAT
-    if z_in > z_top - 0.5:
-        raise NavierStokesError(
-            f"port passage too short: {-z_in:.3g} d, needs at least {-z_top + 0.5:.3g} d "
-            "(INTERFACES: at least 3 port diameters)")
-    gradient = (32.0 if axi else 12.0 / 0.25) / reynolds_number  # -dp/dz, d_2D = d / 2
-    xg, wg = np.polynomial.legendre.leggauss(8)
-    x = 0.5 * a * (xg + 1.0)
-    w = 0.5 * a * wg * (x if axi else 1.0)
-    zs = np.linspace(z_in + 0.05, z_top, 9)
-    X, Z = np.meshgrid(x, zs)
-    p = sol.pressure_at(np.vstack([X.ravel(), Z.ravel()])).reshape(X.shape)
-    return float(np.mean((p + gradient * Z) @ w / w.sum()))
+@dataclass(frozen=True)
+class _Setup:
+    axi: bool
+    d: float
+    port_half: float | None
+    reynolds_number: float
+    options: NewtonOptions | None
+    where: str
 
 
-def plenum_total_pressure(sol: FlowSolution) -> float:
-    """Upstream plenum total pressure: the energy-flux mean of ``p + |u|^2 / 2`` over the
-    inlet (the plenum's far boundary), ``int (p + |u|^2/2) (-u.n) / int (-u.n)``."""
-    from skfem import Functional
+@dataclass(frozen=True)
+class _Run:
+    solution: FlowSolution
+    pmesh: object
+    mesh: MeshSettings
+    grad_div: float
+    warm_from_lift_m: float | None = None
+    lift_steps: int = 0
+    factorisations: int = 0  # over every Newton solve of a continuation in lift
 
-    fbu = _facet_basis(sol, ("inlet",), "u")
-    fbp = fbu.with_element(sol.basis_p.elem)
-    axi = sol.problem.axisymmetric
-
-    def flux(w):
-        u = w["u"]
-        return -(u[0] * w.n[0] + u[1] * w.n[1]) * (w.x[0] if axi else 1.0)
-
-    def energy(w):
-        u = w["u"]
-        return (w["p"] + 0.5 * (u[0] ** 2 + u[1] ** 2)) * flux(w)
-
-    fields = dict(u=fbu.interpolate(sol.velocity), p=fbp.interpolate(sol.pressure))
-    return float(Functional(energy).assemble(fbu, **fields)
-                 / Functional(flux).assemble(fbu, **fields))
+    @property
+    def newton_iterations(self) -> int:
+        return self.factorisations or self.solution.newton_iterations
 
 
-def _facet_basis(sol, tags, element="u"):
-    from skfem import FacetBasis
-
-    mesh = sol.problem.mesh
-    facets = np.concatenate([mesh.boundaries[t] for t in tags if t in mesh.boundaries])
-    base = sol.basis_u if element == "u" else sol.basis_p
-    return FacetBasis(mesh, base.elem, facets=facets, intorder=5)
+def _cold(section, mesh, grad_div, setup):
+    pmesh = mesh_section(section, mesh)
+    sol = core.solve(_problem(pmesh.mesh, setup.axi, setup.port_half, grad_div),
+                     setup.reynolds_number, options=setup.options, where=setup.where)
+    return _Run(sol, pmesh, mesh, grad_div)
 
 
-def outlet_pressure(sol: FlowSolution) -> float:
-    """Mean pressure on the outlet (length- or area-weighted)."""
-    from skfem import Functional
-
-    fb = _facet_basis(sol, ("outlet",), "p")
-    weight = (lambda w: w.x[0]) if sol.problem.axisymmetric else (lambda w: 1.0 + 0.0 * w.x[0])
-    num = Functional(lambda w: w["p"] * weight(w)).assemble(fb, p=fb.interpolate(sol.pressure))
-    den = Functional(lambda w: weight(w)).assemble(fb)
-    return float(num / den)
-
-
-def _traction_z(sol, tags, p_ref, *, face_only=False, pressure_only=False, flux=False):
-    """Integral over ``tags`` of the z-component of the force the fluid exerts on the boundary,
-    (p - p_ref) n_z - nu (grad u n)_z, optionally only where n_z > 0.5 (the face toward the
-    port) and optionally minus the momentum flux u_z (u . n). Per radian for axisymmetric."""
-    from skfem import Functional
-
-    fbu = _facet_basis(sol, tags, "u")
-    fbp = fbu.with_element(sol.basis_p.elem)
-    nu = 1.0 / sol.reynolds_number
-    axi = sol.problem.axisymmetric
-
-    def form(w):
-        n = w.n
-        u, p = w["u"], w["p"]
-        t = (p - p_ref) * n[1]
-        if not pressure_only:
-            t = t - nu * (u.grad[1, 0] * n[0] + u.grad[1, 1] * n[1])
-        if flux:
-            t = t + u[1] * (u[0] * n[0] + u[1] * n[1])
-        if face_only:
-            t = t * (n[1] > 0.5)
-        return t * (w.x[0] if axi else 1.0)
-
-    return float(Functional(form).assemble(fbu, u=fbu.interpolate(sol.velocity),
-                                           p=fbp.interpolate(sol.pressure)))
+def _cold_solve(section, mesh, grad_div, retry_grad_div, retry_factor, setup):
+    """Continuation in Re from Stokes flow; on a stall, once more with the stronger far-field
+    grad-div term (the stall is an under-resolved jet, docs/cfd.md "Limits"), then once on a
+    finer mesh."""
+    try:
+        return _cold(section, mesh, grad_div, setup)
+    except NavierStokesConvergenceError as first:
+        errors, tries = [first], []
+        if grad_div > 0.0 and retry_grad_div > grad_div:
+            tries.append((mesh, retry_grad_div, f"far-field grad-div {retry_grad_div:g}"))
+        if retry_factor > 1.0:
+            tries.append((mesh.scaled(retry_factor), grad_div,
+                          f"a mesh {retry_factor:.2g} times finer"))
+        if not tries:
+            raise
+        for settings, gamma, what in tries:
+            logger.warning("%s; retrying with %s", errors[-1], what)
+            try:
+                return _cold(section, settings, gamma, setup)
+            except NavierStokesConvergenceError as exc:
+                errors.append(exc)
+        reached = max(e.reynolds_number_reached for e in errors)
+        raise NavierStokesConvergenceError(
+            f"{errors[-1]} (also with {' and with '.join(t[2] for t in tries)}; largest Re "
+            f"reached at this lift: {reached:.4g})",
+            reynolds_number_reached=reached,
+            reynolds_number_failed=errors[-1].reynolds_number_failed) from None
 
 
-def reed_forces(sol: FlowSolution, p_ref: float) -> dict[str, float]:
-    """Non-dimensional reed forces (per unit depth of the half section or per radian).
-
-    ``face``: pressure over the reed face toward the port (the table's definition);
-    ``total``: pressure + shear over every reed edge; ``momentum``: the same from the momentum
-    balance over all the other boundaries."""
-    tags = set(sol.problem.mesh.boundaries)
-    others = [t for t in tags if t != "reed"]
-    return {
-        "face": _traction_z(sol, ("reed",), p_ref, face_only=True, pressure_only=True),
-        "total": _traction_z(sol, ("reed",), p_ref),
-        "momentum": -_traction_z(sol, others, p_ref, flux=True),
-    }
+def _warm_solve(section, warm_from, mesh, grad_div, setup):
+    """Continuation in lift at the target Re from ``warm_from = (solution, lift_m)``: Newton
+    from the transferred state at each lift step; the steps are chosen adaptively in log(h)
+    (first ``WARM_LIFT_RATIO[0]``, grown by 1.5 after a converged step up to
+    ``WARM_LIFT_RATIO[1]``, halved after a failed one down to ``WARM_LIFT_RATIO[2]``). ``None``
+    when the steps become too small (the caller solves cold)."""
+    old, h_old = warm_from
+    h_new = float(section.lift_m)
+    if not (old is not None and h_old > 0.0 and old.reynolds_number == setup.reynolds_number):
+        return None
+    first, largest, smallest = (math.log(r) for r in WARM_LIFT_RATIO)
+    target = math.log(h_new / h_old)
+    sol, done, step, steps, total = old, 0.0, first, 0, 0
+    while abs(target - done) > 1e-12:
+        nxt = done + math.copysign(min(step, abs(target - done)), target)
+        last = abs(target - nxt) <= 1e-12
+        h_from, lift = h_old * math.exp(done), (h_new if last else h_old * math.exp(nxt))
+        sec = section if last else section_at_lift(section, lift)
+        pmesh = mesh_section(sec, mesh)
+        problem = _problem(pmesh.mesh, setup.axi, setup.port_half, grad_div)
+        trial = core.solve_from(problem, setup.reynolds_number,
+                                partial(transfer, sol, h_from / setup.d, lift / setup.d),
+                                options=setup.options)
+        steps += 1
+        if trial is None:
+            step *= 0.5
+            if step < smallest:
+                logger.info("%s: continuation in lift from %.4g mm stalled at %.4g mm; "
+                            "solving cold", setup.where, h_old * 1e3, h_from * 1e3)
+                return None
+            continue
+        sol, done, total = trial, (target if last else nxt), total + trial.newton_iterations
+        step = min(largest, 1.5 * step)
+    return _Run(sol, pmesh, mesh, grad_div, warm_from_lift_m=float(h_old), lift_steps=steps,
+                factorisations=total)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -359,8 +359,15 @@ def reed_forces(sol: FlowSolution, p_ref: float) -> dict[str, float]:
 def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
                   mesh: MeshSettings | None = None, options: NewtonOptions | None = None,
                   keep_solution: bool = False, retry_factor: float = 1.5,
-                  grad_div: float = GRAD_DIV) -> NavierStokesResult:
-    """Laminar steady flow through ``section`` at ``reynolds_number``; 3D areas in m^2."""
+                  grad_div: float = GRAD_DIV, retry_grad_div: float = RETRY_GRAD_DIV,
+                  warm_from: tuple[FlowSolution, float] | None = None) -> NavierStokesResult:
+    """Laminar steady flow through ``section`` at ``reynolds_number``; 3D areas in m^2.
+
+    ``warm_from = (solution, lift_m)``: a converged solution of the same section at another
+    lift (same Re, mesh settings and grad-div), the initial guess of a continuation in lift
+    (:mod:`cfd.navier_stokes_warm`); when it does not converge the lift is solved cold. A cold
+    solve whose continuation in Re stalls is retried with the far-field grad-div coefficient
+    ``retry_grad_div``, then on a mesh ``retry_factor`` times finer (``docs/cfd.md``)."""
     check_inputs(section, reynolds_number)
     axi = section.kind == "axisymmetric"
     d = port_diameter_m(section)
@@ -368,27 +375,14 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
     port_half = 0.5 * float(section.port_width_m) / d if plenum else None
     mesh = mesh or MeshSettings()
     where = f"lift {section.lift_m * 1e3:.4g} mm ({section.kind}, Re {reynolds_number:g})"
-    try:
-        pmesh = mesh_section(section, mesh)
-        sol = core.solve(_problem(pmesh.mesh, axi, port_half, grad_div), float(reynolds_number),
-                         options=options, where=where)
-    except NavierStokesConvergenceError as first:
-        if retry_factor <= 1.0:
-            raise
-        # a stall is often mesh-dependent (an unresolved jet): one retry on a finer mesh
-        logger.warning("%s; retrying on a mesh %.2g times finer", first, retry_factor)
-        mesh = mesh.scaled(retry_factor)
-        pmesh = mesh_section(section, mesh)
-        try:
-            sol = core.solve(_problem(pmesh.mesh, axi, port_half, grad_div), float(reynolds_number),
-                             options=options, where=where)
-        except NavierStokesConvergenceError as second:
-            reached = max(first.reynolds_number_reached, second.reynolds_number_reached)
-            raise NavierStokesConvergenceError(
-                f"{second} (also on a mesh {retry_factor:.2g} times finer; largest Re reached "
-                f"at this lift on either mesh: {reached:.4g})",
-                reynolds_number_reached=reached,
-                reynolds_number_failed=second.reynolds_number_failed) from None
+    setup = _Setup(axi=axi, d=d, port_half=port_half, reynolds_number=float(reynolds_number),
+                   options=options, where=where)
+    run = None
+    if warm_from is not None:
+        run = _warm_solve(section, warm_from, mesh, grad_div, setup)
+    if run is None:
+        run = _cold_solve(section, mesh, grad_div, retry_grad_div, retry_factor, setup)
+    sol, pmesh, mesh = run.solution, run.pmesh, run.mesh
     p_d = outlet_pressure(sol)
     if plenum:  # dp0 = upstream plenum total pressure - outlet static pressure
         p_seat = plenum_total_pressure(sol)
@@ -413,8 +407,9 @@ def solve_section(section, *, reynolds_number: float = DEFAULT_REYNOLDS_NUMBER,
         dp0_nondim=dp0, seat_pressure_nondim=p_seat, outlet_pressure_nondim=p_d,
         n_unknowns=sol.n_unknowns, n_triangles=pmesh.n_triangles,
         mesh_resolution=mesh.resolution,
-        newton_iterations=sol.newton_iterations, wall_time_s=sol.wall_time_s,
-        solution=sol if keep_solution else None)
+        newton_iterations=run.newton_iterations, wall_time_s=sol.wall_time_s,
+        solution=sol if keep_solution else None, grad_div=run.grad_div,
+        warm_start_from_lift_m=run.warm_from_lift_m, lift_steps=run.lift_steps)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -459,14 +454,59 @@ def _fields(section, result: NavierStokesResult):
 
 def solve_backend(section, *, reynolds_number: float | None = None,
                   mesh_resolution: float | None = None, newton: NewtonOptions | None = None,
-                  fields: bool = True, retry_factor: float = 1.5) -> SectionFlow:
+                  fields: bool = True, retry_factor: float = 1.5, warm_from=None) -> SectionFlow:
     """``cfd.registry`` entry: one section, one lift. Planar values per unit depth of the full
     two-sided section, axisymmetric values in 3D (the table applies the 2D -> 3D rule)."""
+    return _section_flow(section, _backend_result(section, reynolds_number, mesh_resolution,
+                                                  newton, retry_factor, warm_from), fields)
+
+
+def solve_backend_sequence(sections, *, reynolds_number: float | None = None,
+                           mesh_resolution: float | None = None,
+                           newton: NewtonOptions | None = None, fields: bool = True,
+                           retry_factor: float = 1.5,
+                           warm_start: bool = True) -> list[SectionFlow]:
+    """``cfd.registry`` sequence entry (the lifts of one table): the lifts are solved from the
+    smallest up, the first cold (continuation in Re from Stokes flow), each next one
+    (``warm_start``) by continuation in lift from the one solved before it
+    (:func:`solve_section`, ``warm_from``), falling back to a cold solve when that stalls;
+    returned in the order given. The order of the solves depends only on the lifts, so the
+    results do not depend on the order given. Upward, not downward: the smallest lifts are
+    where two steady states were found at Re 500 (docs/cfd.md, "Warm start"), and starting
+    there cold keeps the branch of the cold solves."""
+    sections = list(sections)
+    order = sorted(range(len(sections)), key=lambda i: (float(sections[i].lift_m), i))
+    out: list[SectionFlow | None] = [None] * len(sections)
+    previous = None
+    for i in order:
+        sec = sections[i]
+        res = _backend_result(sec, reynolds_number, mesh_resolution, newton, retry_factor,
+                              previous if warm_start else None)
+        out[i] = _section_flow(sec, res, fields)
+        previous = (res.solution, res.lift_m) if _same_family(sec, sections[order[0]]) else None
+    return out
+
+
+def _same_family(section, reference) -> bool:
+    """Whether ``section`` is ``reference`` at another lift (the warm-start map applies)."""
+    if section.kind != reference.kind or len(section.vertices_m) != len(reference.vertices_m):
+        return False
+    moved = section_at_lift(reference, float(section.lift_m)).vertices_m
+    scale = float(np.ptp(reference.vertices_m))
+    return bool(np.allclose(moved, section.vertices_m, rtol=0.0, atol=1e-12 * scale)
+                and section.edge_tags == reference.edge_tags)
+
+
+def _backend_result(section, reynolds_number, mesh_resolution, newton, retry_factor, warm_from):
     re = DEFAULT_REYNOLDS_NUMBER if reynolds_number is None else float(reynolds_number)
     settings = MeshSettings() if mesh_resolution is None else \
         MeshSettings(resolution=float(mesh_resolution))
-    res = solve_section(section, reynolds_number=re, mesh=settings, options=newton,
-                        keep_solution=True, retry_factor=retry_factor)
+    return solve_section(section, reynolds_number=re, mesh=settings, options=newton,
+                         keep_solution=True, retry_factor=retry_factor, warm_from=warm_from)
+
+
+def _section_flow(section, res: NavierStokesResult, fields: bool) -> SectionFlow:
+    re = res.reynolds_number
     per_depth = 2.0 / (math.pi * res.port_diameter_m)  # inverse of the 2D -> 3D rule
     k = per_depth if section.kind == "planar" else 1.0
     info = {
@@ -477,6 +517,8 @@ def solve_backend(section, *, reynolds_number: float | None = None,
         "effective_force_area_momentum": res.force_area_momentum_m2 * k,
         "mesh_resolution": res.mesh_resolution,
         "inlet": getattr(section, "inlet", "developed"),
+        "grad_div": res.grad_div, "warm_start_from_lift_m": res.warm_start_from_lift_m,
+        "lift_steps": res.lift_steps,
     }
     return SectionFlow(effective_flow_area=res.effective_flow_area_m2 * k,
                        effective_force_area=res.effective_force_area_m2 * k,
@@ -485,6 +527,6 @@ def solve_backend(section, *, reynolds_number: float | None = None,
 
 
 register_backend(BACKEND, solve_backend, sections=("planar", "axisymmetric"), viscous=True,
-                 zero_lift_force_area=zero_lift_force_area,
+                 zero_lift_force_area=zero_lift_force_area, solve_sequence=solve_backend_sequence,
                  description="laminar steady Navier-Stokes (scikit-fem Taylor-Hood P2/P1, "
                              "Newton with continuation in Re), labelled with its Re")

@@ -532,6 +532,35 @@ def solve(problem: FlowProblem, reynolds_number: float, *, options: NewtonOption
                         continuation=tuple(path), wall_time_s=time.perf_counter() - t0)
 
 
+def solve_from(problem: FlowProblem, reynolds_number: float, initial,
+               *, options: NewtonOptions | None = None) -> FlowSolution | None:
+    """Steady solution at ``reynolds_number`` by Newton's method from a given initial state,
+    without continuation in Re (``None`` when that Newton iteration does not converge; the
+    caller then solves cold with :func:`solve`).
+
+    ``initial(basis_u, basis_p)`` returns the state (velocity then pressure DOFs); its values
+    on the Dirichlet DOFs are replaced by the problem's data. The converged state meets the
+    same tolerance as :func:`solve` (``options.tolerance``), so it is the same discrete
+    solution to that tolerance."""
+    opts = options or NewtonOptions()
+    t0 = time.perf_counter()
+    system = _System(problem)
+    x = np.asarray(initial(system.basis_u, system.basis_p), dtype=float).copy()
+    if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
+        return None
+    x[system.fixed] = system.x0[system.fixed]
+    x_new, its, _ = _newton(system, x, 1.0 / float(reynolds_number), opts, opts.tolerance)
+    if x_new is None:
+        logger.debug("warm start: Newton did not converge at Re %.4g (%d factorisations)",
+                     reynolds_number, its)
+        return None
+    return FlowSolution(problem=problem, basis_u=system.basis_u, basis_p=system.basis_p,
+                        velocity=x_new[: system.nu], pressure=x_new[system.nu:],
+                        reynolds_number=float(reynolds_number), newton_iterations=its,
+                        continuation=(float(reynolds_number),),
+                        wall_time_s=time.perf_counter() - t0)
+
+
 def _tangent(system: _System, x, lu):
     """dx/d(1/Re) at a converged state: J dx = -dr/d(1/Re) = -(K u, 0) on the free DOFs (the
     Dirichlet data do not depend on Re), with the last factorisation of the Newton solve."""

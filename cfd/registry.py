@@ -76,6 +76,9 @@ class Backend:
     zero_lift_force_area: Callable[[str, float, float], float] = potential_zero_lift_force_area
     description: str = ""
     parallel_lifts: bool = False  # flow_table solves lifts in worker processes by default
+    # optional: solve the lifts of one table together (e.g. each warm-started from another):
+    # solve_sequence(sections, **options) -> list[SectionFlow], in the order given
+    solve_sequence: Callable[..., list[SectionFlow]] | None = None
 
 
 BACKENDS: dict[str, Backend] = {}
@@ -85,12 +88,14 @@ def register_backend(name: str, solve: Callable[..., SectionFlow], *,
                      sections: tuple[str, ...] = ("planar", "axisymmetric"),
                      viscous: bool = False,
                      zero_lift_force_area: Callable[[str, float, float], float] | None = None,
-                     description: str = "", parallel_lifts: bool = False) -> Backend:
+                     description: str = "", parallel_lifts: bool = False,
+                     solve_sequence: Callable[..., list[SectionFlow]] | None = None) -> Backend:
     """Register (or replace) a backend under ``name``; returns its record."""
     backend = Backend(name=name, solve=solve, sections=tuple(sections), viscous=viscous,
                       zero_lift_force_area=zero_lift_force_area
                       or potential_zero_lift_force_area,
-                      description=description, parallel_lifts=parallel_lifts)
+                      description=description, parallel_lifts=parallel_lifts,
+                      solve_sequence=solve_sequence)
     BACKENDS[name] = backend
     return backend
 

@@ -287,6 +287,9 @@ def _solve_all(record, sections, options, workers):
     if not (isinstance(workers, int) and workers >= 1):
         raise FlowError(f"flow table: workers = {workers!r}: expected an integer >= 1")
     workers = min(workers, len(sections))
+    if record.solve_sequence is not None:
+        yield from _solve_sequences(record, sections, options, workers)
+        return
     if workers <= 1:
         for sec in sections:
             yield record.solve(sec, **options)
@@ -307,6 +310,36 @@ def _solve_all(record, sections, options, workers):
 
 def _solve_in_worker(backend: str, section, options: dict) -> SectionFlow:
     return get_backend(backend).solve(section, **options)
+
+
+def _solve_sequences(record, sections, options, workers):
+    """A backend that solves the lifts of a table together (``solve_sequence``): the lifts,
+    sorted from the smallest, are cut into ``workers`` runs of neighbouring lifts, one
+    sequence per worker (in-process for one). Results then depend on ``workers`` only
+    through where a run starts (see the backend's ``solve_sequence``)."""
+    order = sorted(range(len(sections)), key=lambda i: float(sections[i].lift_m))
+    runs = [list(r) for r in np.array_split(np.array(order, dtype=int), max(workers, 1))
+            if len(r)]
+    out = [None] * len(sections)
+    if len(runs) == 1:
+        solved = [record.solve_sequence([sections[i] for i in runs[0]], **options)]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=len(runs),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            solved = list(pool.map(_solve_sequence_in_worker, [record.name] * len(runs),
+                                   [[sections[i] for i in run] for run in runs],
+                                   [options] * len(runs)))
+    for run, results in zip(runs, solved, strict=True):
+        for i, result in zip(run, results, strict=True):
+            out[i] = result
+    yield from out
+
+
+def _solve_sequence_in_worker(backend: str, sections, options: dict):
+    return get_backend(backend).solve_sequence(sections, **options)
 
 
 def planar_to_3d(per_depth: float, port_diameter_m: float) -> float:

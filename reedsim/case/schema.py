@@ -255,8 +255,8 @@ FLOW = [
         "estimates it per valve from the rating point (mass flow while the valve is open, gas "
         "state on the valve's side, CoolProp viscosity; docs/cfd.md 'Operating Reynolds "
         "number'), a number overrides it. `navier_stokes` is laminar: with 'operating' it "
-        "solves at min(operating Re, 300) axisymmetric or min(operating Re, 500) planar (where "
-        "every lift from 0.05 to 0.4 port radii converges) and warns when the operating Re is "
+        "solves at min(operating Re, 500) on either section (where every lift from 0.05 to 0.4 "
+        "port radii and every default lift converges) and warns when the operating Re is "
         "above 2000 (laminar flow is not the physics there); it refuses a number above 2000. "
         "Inviscid backends ignore it", "positive", words=("operating",)),
     _i("lifts", "number of lifts in the flow table", 10),

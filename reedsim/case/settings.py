@@ -45,9 +45,10 @@ LIFT_RANGE_PORT_DIAMETERS = 0.4
 VISCOUS_BACKENDS = ("navier_stokes", "openfoam")
 #: largest Reynolds number a laminar backend solves at with reynolds_number = "operating",
 #: per section: where navier_stokes converges at every lift from h/Rp = 0.05 to 0.4 of both
-#: default valves on its default mesh (measured, docs/cfd.md "Operating Reynolds number"; the
-#: smallest default discharge lift, h/Rp 0.049, still stalls near Re 390 axisymmetric)
-LAMINAR_REYNOLDS_CAP = {"navier_stokes": {"axisymmetric": 300.0, "planar": 500.0}}
+#: default valves on its default mesh, and at every default lift (measured, docs/cfd.md
+#: "Operating Reynolds number"; the smallest default discharge lift, h/Rp 0.049, needs the
+#: solver's far-field grad-div retry)
+LAMINAR_REYNOLDS_CAP = {"navier_stokes": {"axisymmetric": 500.0, "planar": 500.0}}
 #: above this port Reynolds number a laminar solve is not the physics of a valve jet: warn
 LAMINAR_REYNOLDS_WARN = 2000.0
 

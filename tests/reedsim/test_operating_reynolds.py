@@ -105,7 +105,7 @@ def test_flow_settings_take_the_operating_number_for_viscous_backends(case):
     width = 9e-3
     ns = cs.flow_settings(case, "suction", reed_width_m=width, backend="navier_stokes")
     assert ns.reynolds_number == cs.LAMINAR_REYNOLDS_CAP["navier_stokes"]["axisymmetric"]
-    assert ns.reynolds_number == 300.0
+    assert ns.reynolds_number == 500.0
     planar = cs.flow_settings(case, "suction", reed_width_m=width, backend="navier_stokes",
                               section="planar")
     assert planar.reynolds_number == 500.0
@@ -141,7 +141,7 @@ def test_bad_reynolds_number_names_the_key(case, value):
 def test_laminar_backend_warns_above_2000(case):
     capped = cs.flow_settings(case, "suction", reed_width_m=9e-3, backend="navier_stokes")
     (message,) = laminar_reynolds("suction", capped)
-    assert "laminar" in message and "suction_valve.flow" in message and "Re 300" in message
+    assert "laminar" in message and "suction_valve.flow" in message and "Re 500" in message
     asked = SimpleNamespace(backend="navier_stokes", reynolds_number=2500.0,
                             reynolds_number_source="case", operating_reynolds_number=None)
     (message,) = laminar_reynolds("discharge", asked)
@@ -166,9 +166,10 @@ def test_viscous_backend_lists_agree_with_the_registry():
 
 @pytest.mark.slow
 def test_capped_operating_number_converges_at_the_smallest_discharge_lift():
-    """The axisymmetric cap (Re 300) is where the laminar backend converges at every lift
+    """The axisymmetric cap (Re 500) is where the laminar backend converges at every lift
     from h/Rp 0.05 of both default valves (docs/cfd.md "Operating Reynolds number"). Checks
-    the smallest default discharge lift (1 mm stop / 9, h/Rp 0.049; it stalls near Re 390)
+    the smallest default discharge lift (1 mm stop / 9, h/Rp 0.049; with the far-field
+    grad-div coefficient 1 it stalls near Re 390, the solver's retry with 3 converges)
     converges at the cap on the default mesh, with Cd_port between 0 and 0.2 and Cf near the
     port area (0.85-1.1: NS physics is checked in tests/cfd)."""
     from cfd.navier_stokes import solve_section

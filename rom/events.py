@@ -38,30 +38,55 @@ class ValveEvents:
 
 
 def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Local maxima of ``x`` (a plateau counts as its last sample) and their prominences."""
-    n = x.size
-    arr, x = x, x.tolist()  # the scans index Python floats (numpy scalars cost ~10x more)
-    peaks = []
-    i = 1
-    while i < n - 1:
-        if x[i] > x[i - 1]:
-            j = i
-            while j + 1 < n and x[j + 1] == x[i]:
-                j += 1
-            if j + 1 < n and x[j + 1] < x[i]:
-                peaks.append(j)
-            i = j + 1
-        else:
-            i += 1
-    peaks = np.array(peaks, dtype=int)
-    # the walk from a peak stops next to the nearest strictly higher sample on each side:
-    # those bounds for all samples at once, by monotonic stacks (O(n) instead of O(n) per peak)
-    lo, hi = _higher_bounds(x)
+    """Local maxima of ``x`` (a plateau counts as its last sample) and their prominences.
+
+    A peak is the last sample of a run of equal samples higher than the runs on both sides
+    (a run at either end is none). Its prominence is its height above the higher of the two
+    lowest samples reached walking left and right until a strictly higher sample (or the
+    end). The walks' bounds come from one comparison of every sample with every peak
+    (numpy) when that matrix is small, else from monotonic stacks (:func:`_higher_bounds`);
+    both give the same indices, so the same floats."""
+    arr = np.asarray(x, dtype=float)
+    n = arr.size
+    peaks = _peak_indices(arr)
+    if not peaks.size:
+        return peaks, np.zeros(0)
+    if peaks.size * n <= _MATRIX_BOUNDS_MAX:
+        lo, hi = _peak_bounds(arr, peaks)
+    else:
+        lo_all, hi_all = _higher_bounds(arr.tolist())
+        lo, hi = [lo_all[p] for p in peaks], [hi_all[p] for p in peaks]
     prom = np.zeros(peaks.size)
-    for k, p in enumerate(peaks):
-        left, right = lo[p], hi[p]
-        prom[k] = x[p] - max(arr[left:p + 1].min(), arr[p:right + 1].min())
+    for k, p in enumerate(peaks.tolist()):
+        left, right = lo[k], hi[k]
+        prom[k] = arr[p] - max(arr[left:p + 1].min(), arr[p:right + 1].min())
     return peaks, prom
+
+
+#: largest peaks x samples matrix :func:`prominences` builds for the walks' bounds
+_MATRIX_BOUNDS_MAX = 1 << 18
+
+
+def _peak_indices(arr: np.ndarray) -> np.ndarray:
+    """Indices of the local maxima (a plateau: its last sample; module's definition)."""
+    n = arr.size
+    if n < 3:
+        return np.zeros(0, dtype=int)
+    ends = np.append(np.flatnonzero(arr[1:] != arr[:-1]), n - 1)  # last sample of each run
+    v = arr[ends]
+    inner = (v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])
+    return ends[1:-1][inner].astype(int)
+
+
+def _peak_bounds(arr: np.ndarray, peaks: np.ndarray) -> tuple[list[int], list[int]]:
+    """For each peak p: the index after the last sample left of p strictly above it (0 if
+    none), and the index before the first such sample right of it (n - 1 if none)."""
+    n = arr.size
+    idx = np.arange(n)
+    higher = arr[None, :] > arr[peaks][:, None]
+    left = np.where(higher & (idx < peaks[:, None]), idx, -1).max(axis=1) + 1
+    right = np.where(higher & (idx > peaks[:, None]), idx, n).min(axis=1) - 1
+    return left.tolist(), right.tolist()
 
 
 def _higher_bounds(x: list[float]) -> tuple[list[int], list[int]]:
@@ -85,23 +110,19 @@ def _higher_bounds(x: list[float]) -> tuple[list[int], list[int]]:
 
 
 def _closed_runs(closed: np.ndarray) -> list[tuple[int, int]]:
-    """Circular runs (start, length) of True."""
+    """Circular runs (start, length) of True, in order from the first open sample."""
     n = closed.size
     if closed.all():
         return [(0, n)]
     start = int(np.argmin(closed))  # an open sample: runs do not wrap past it
-    runs, i = [], 0
-    while i < n:
-        j = (start + i) % n
-        if closed[j]:
-            k = i
-            while k < n and closed[(start + k) % n]:
-                k += 1
-            runs.append((j, k - i))
-            i = k
-        else:
-            i += 1
-    return runs
+    return [((start + i) % n, j - i) for i, j in _open_runs(~np.roll(closed, -start))]
+
+
+def _open_runs(closed: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` of each run of open (not ``closed``) samples, in order (no wrap)."""
+    edges = np.diff(np.concatenate([[1], closed.astype(np.int8), [1]]))
+    return list(zip(np.flatnonzero(edges == -1).tolist(), np.flatnonzero(edges == 1).tolist(),
+                    strict=True))
 
 
 def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> ValveEvents:
@@ -135,18 +156,7 @@ def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> Valve
     i_c = int(i_r + after[0]) if after.size else n - 1
     osc = int(np.sum((big >= i_o) & (big <= i_c)))
     # openings: seat departures whose excursion exceeds 5 % of the peak
-    openings = 0
-    i = 0
-    while i < n:
-        if not cw[i] and (i == 0 or cw[i - 1]):
-            j = i
-            while j < n and not cw[j]:
-                j += 1
-            if xw[i:j].max() >= PROMINENCE_FRACTION * peak:
-                openings += 1
-            i = j
-        else:
-            i += 1
+    openings = sum(int(xw[i:j].max() >= PROMINENCE_FRACTION * peak) for i, j in _open_runs(cw))
 
     def ang(i):
         return float(((i + w0) % n) * to_deg)
@@ -171,6 +181,16 @@ def entitlement_lifts(lift_m: np.ndarray, events: ValveEvents) -> dict[str, np.n
     io[o:r + 1] = peak
     back = events.window_start
     return {"no_flutter": np.roll(nf, back), "instantaneous_opening": np.roll(io, back)}
+
+
+def among(values: np.ndarray, kinds) -> np.ndarray:
+    """``np.isin(values, kinds)`` for a few kinds, by one comparison per kind (the same
+    booleans at a fraction of isin's set-up cost, which a cycle's post-processing paid
+    twenty times per point)."""
+    out = np.zeros(np.shape(values), dtype=bool)
+    for k in kinds:
+        out |= values == k
+    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -220,7 +240,7 @@ def logged_counts(log: np.ndarray, k: int, *, window_start_s: float, period_s: f
     rows = log[log[:, 1] == k]
     kind = _kinds()
     kinds = rows[:, 2].astype(int)
-    if not np.isin(kinds, kind["arrivals"] + (kind["seat_release"],)).any():
+    if not among(kinds, kind["arrivals"] + (kind["seat_release"],)).any():
         return None
     when = np.mod(rows[:, 0] - window_start_s, period_s)
     order = np.argsort(when, kind="stable")
@@ -229,9 +249,9 @@ def logged_counts(log: np.ndarray, k: int, *, window_start_s: float, period_s: f
     angles = np.concatenate([[np.nan], np.mod((when[order] + window_start_s) / period_s, 1.0)
                              * 360.0 % 360.0, [np.nan]])
     values = np.zeros(kinds.size)
-    lift = np.isin(kinds, kind["lift"])
+    lift = among(kinds, kind["lift"])
     values[lift] = rows[order][lift, 3]
-    at_stop = np.isin(kinds, kind["at_stop"])
+    at_stop = among(kinds, kind["at_stop"])
     values[at_stop] = stop_lift_m or 0.0
     # the window starts and ends closed: a seated point at each end
     seq = np.concatenate([[0.0], values, [0.0]])
@@ -241,8 +261,8 @@ def logged_counts(log: np.ndarray, k: int, *, window_start_s: float, period_s: f
         return LoggedCounts(0.0, 0, 0)
     peaks, prom = prominences(seq)
     big = peaks[prom >= PROMINENCE_FRACTION * peak]
-    departures = np.nonzero(np.isin(kinds, kind["departures"]))[0]
-    arrivals = np.nonzero(np.isin(kinds, kind["arrivals"]))[0]
+    departures = np.nonzero(among(kinds, kind["departures"]))[0]
+    arrivals = np.nonzero(among(kinds, kind["arrivals"]))[0]
     if not big.size or not departures.size:
         return LoggedCounts(peak, 0, 0)
     i_o = departures[0]

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rom.events import PROMINENCE_FRACTION
+from rom.events import PROMINENCE_FRACTION, among
 
 #: an arrival is an impact (not a hop of the chatter after one) when the reed has been this
 #: fraction of the peak lift away from the contact surface since it last touched it
@@ -93,7 +93,7 @@ def valve_impacts(log: np.ndarray, k: int, valve, period_s: float) -> list[Impac
 
     if log.size == 0:
         return []
-    rows = log[(log[:, EV_VALVE] == k) & np.isin(log[:, EV_KIND], IMPACT_EVENTS)]
+    rows = log[(log[:, EV_VALVE] == k) & among(log[:, EV_KIND], IMPACT_EVENTS)]
     n = len(valve.modes)
     nmax = (log.shape[1] - EV_Q) // 2
     coef = valve.stress_per_modal_coordinate_pa
@@ -126,9 +126,9 @@ def chatter_flags(log: np.ndarray, k: int, *, stop_lift_m: float | None) -> dict
     rows = rows[np.argsort(rows[:, EV_T], kind="stable")]
     kinds = rows[:, EV_KIND].astype(int)
     stop = stop_lift_m or 0.0
-    extrema = rows[np.isin(kinds, extrema_kinds), EV_VALUE]
+    extrema = rows[among(kinds, extrema_kinds), EV_VALUE]
     peak = max([float(extrema.max()) if extrema.size else 0.0,
-                stop if np.isin(kinds, stop_kinds).any() else 0.0])
+                stop if among(kinds, stop_kinds).any() else 0.0])
     gap = IMPACT_EXCURSION_FRACTION * peak
     from_seat, from_stop = np.inf, np.inf   # farthest since the last contact (unknown: far)
     flags: dict[float, bool] = {}

@@ -16,10 +16,12 @@ from pathlib import Path
 
 
 @contextmanager
-def atomic_path(target: str | Path, *, suffix: str | None = None) -> Iterator[Path]:
+def atomic_path(target: str | Path, *, suffix: str | None = None,
+                folder_sync: bool = True) -> Iterator[Path]:
     """A temporary path beside ``target``; renamed onto it when the block succeeds, removed
     when it fails. ``suffix`` (default the target's) lets writers that go by the file name,
-    such as meshio, pick the right format."""
+    such as meshio, pick the right format. ``folder_sync=False``: the caller syncs the
+    folder itself, once after many renames (:func:`sync_folder`)."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.",
@@ -29,7 +31,8 @@ def atomic_path(target: str | Path, *, suffix: str | None = None) -> Iterator[Pa
         yield Path(tmp)
         _fsync_file(tmp)
         os.replace(tmp, target)
-        sync_folder(target.parent)
+        if folder_sync:
+            sync_folder(target.parent)
     finally:
         Path(tmp).unlink(missing_ok=True)
 

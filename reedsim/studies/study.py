@@ -3,7 +3,8 @@
 :meth:`Study.evaluate` is the one way points get computed, for sweeps, the optimiser and
 the design comparisons alike: finished points are read back from the store (so an
 interrupted study resumes), the rest go to the executor as warm-start chains, and every
-finished point is written to the store as soon as it arrives.
+finished point goes to the store as it arrives (written to the folder in batches, and
+before :meth:`Study.evaluate` returns or raises: :mod:`reedsim.studies.store`).
 """
 
 from __future__ import annotations
@@ -114,9 +115,13 @@ class Study:
             if self.progress:
                 self.progress(count[0], total)
 
-        if pending and reference is not None:
-            start = self._reference_start(tasks[reference], results, on_done)
-            pending = [c for c in ([t for t in c if t.index != reference] for c in pending) if c]
-        if pending:
-            self.executor.run(pending, on_done, start=start, chained=reference is None)
+        try:
+            if pending and reference is not None:
+                start = self._reference_start(tasks[reference], results, on_done)
+                pending = [c for c in ([t for t in c if t.index != reference] for c in pending)
+                           if c]
+            if pending:
+                self.executor.run(pending, on_done, start=start, chained=reference is None)
+        finally:  # the finished points reach the folder, also when the study stops early
+            self.store.flush()
         return [results[i] for i in range(len(tasks))]

@@ -1,15 +1,28 @@
 """Cycle-only sweep throughput (points/s/core) and the speed-up with 2 dask workers.
 
-Run: python benchmarks/bench_studies.py [--points N] [--repeats R] [--no-pipeline]. Prints
-one JSON object. Each configuration is warmed up first (worker start-up, numba load, gas
-tables), then a ratio-only sweep (suction mass ratio x discharge stiffness ratio: only the
-cycle reruns) is timed ``repeats`` times; the minimum is reported (the machine is shared,
-timings are noisy).
+Run: python benchmarks/bench_studies.py [--points N] [--repeats R] [--no-pipeline]
+[--scheduler ADDRESS]. Prints one JSON object. Each configuration (in-process, LocalCluster
+with 1 and 2 workers, an external scheduler) is opened and warmed up (worker start-up, numba
+load, gas tables) before each timed run and closed after it, one cluster at a time; a
+ratio-only sweep (suction mass ratio x discharge stiffness ratio: only the cycle reruns) is
+timed ``repeats`` times, interleaved; the minimum wall time is reported (the machine is
+shared, timings are noisy).
 
 The ``pipeline`` figures (in-process, coarse plate-FEM + potential-flow case) are seconds per
 point of the pipeline route: a thickness sweep on an empty stage cache (every geometry's
 FEM computed), the same sweep again on the filled cache (stages read back), a speed sweep on
 the cached geometry, and that speed sweep with ``--no-cache`` (FEM and flow every point).
+
+CPU accounting (``cpu``, per configuration, from the minimum-wall repeat): CPU seconds of
+this process (the client; with a LocalCluster also its scheduler, which runs here), of each
+worker process (``client.run(time.process_time)`` before and after) and of an external
+scheduler (``run_on_scheduler``). ``points_per_cpu_s`` counts every process; on a shared
+machine, where two workers cannot have two cores, ``speedup_if_cores_free`` = in-process CPU
+/ the busiest worker's CPU is what the wall-time ratio would be on two free cores (the client's
+work overlaps the workers'), and ``framework_cpu_fraction`` is the share of CPU spent outside
+the point evaluations (scheduling, serialisation, the client).
+``--scheduler ADDRESS`` adds a run on that dask scheduler (its workers) and checks that its
+table equals the in-process one.
 """
 
 from __future__ import annotations
@@ -38,11 +51,44 @@ def _params(n):
             parse_sweep(f"discharge_valve.stiffness_ratio=0.8:2.0:{b}")]
 
 
+def _process_cpu(ex) -> dict:
+    """CPU seconds so far of this process, each worker and an external scheduler."""
+    out = {"client": time.process_time()}
+    if getattr(ex, "in_process", False):
+        return out
+    client = ex.client
+    out["workers"] = client.run(time.process_time)
+    if ex.address is not None:
+        out["scheduler"] = client.run_on_scheduler(time.process_time)
+    return out
+
+
 def _once(executor, case, params):
-    """(wall time, summed per-point compute time, failed points) of one sweep."""
+    """(wall time, summed per-point compute time, failed points, CPU seconds by process,
+    the table's rows) of one sweep."""
+    before = _process_cpu(executor)
     t0 = time.perf_counter()
     table = run_sweep(Study(case, executor=executor), params)
-    return time.perf_counter() - t0, sum(o.seconds for o in table.outcomes), table.failed
+    wall = time.perf_counter() - t0
+    after = _process_cpu(executor)
+    cpu = {"client_s": after["client"] - before["client"]}
+    if "workers" in after:
+        cpu["workers_s"] = sorted(after["workers"][w] - before["workers"].get(w, 0.0)
+                                  for w in after["workers"])
+    if "scheduler" in after:
+        cpu["scheduler_s"] = after["scheduler"] - before["scheduler"]
+    rows = json.dumps([o.row for o in table.outcomes], sort_keys=True)
+    return wall, sum(o.seconds for o in table.outcomes), table.failed, cpu, rows
+
+
+def _cpu_figures(n: int, wall: float, cpu: dict, serial_cpu: float) -> dict:
+    total = cpu["client_s"] + sum(cpu.get("workers_s", ())) + cpu.get("scheduler_s", 0.0)
+    out = {**cpu, "wall_s": wall, "total_cpu_s": total, "points_per_cpu_s": n / total,
+           "points_per_wall_s": n / wall}
+    if cpu.get("workers_s"):
+        out["speedup_if_cores_free"] = serial_cpu / max(cpu["workers_s"])
+        out["framework_cpu_fraction"] = 1.0 - serial_cpu / total
+    return out
 
 
 def _plate_case():
@@ -91,43 +137,53 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-pipeline", action="store_true",
                     help="skip the pipeline-route (plate FEM, stage cache) figures")
+    ap.add_argument("--scheduler", default=None, help="also run on this dask scheduler")
     args = ap.parse_args()
     case = casemod.load()
     params = _params(args.points)
     n = len(params[0].values) * len(params[1].values)
-    out = {"points": n, "repeats": args.repeats, "cores": os.cpu_count()}
-    configs = {"serial": SerialExecutor(), "dask1": DaskExecutor(workers=1),
-               "dask2": DaskExecutor(workers=2)}
-    best = {k: (float("inf"), 0.0) for k in configs}
-    failed = 0
-    try:
-        for ex in configs.values():  # warm-up: worker start, numba load, gas tables
-            run_sweep(Study(case, executor=ex), _params(8))
-        for _ in range(args.repeats):  # interleaved, so all see the same machine load
-            for name, ex in configs.items():
-                wall, busy, f = _once(ex, case, params)
-                failed += f
-                if wall < best[name][0]:
-                    best[name] = (wall, busy)
-    finally:
-        for ex in configs.values():
-            ex.close()
+    out = {"points": n, "repeats": args.repeats, "cores": os.cpu_count(),
+           "load_average_start": os.getloadavg()}
+    configs = {"serial": SerialExecutor, "dask1": lambda: DaskExecutor(workers=1),
+               "dask2": lambda: DaskExecutor(workers=2)}
+    if args.scheduler:
+        configs["external"] = lambda: DaskExecutor(address=args.scheduler)
+    best = {k: (float("inf"), 0.0, {}) for k in configs}
+    tables, failed = {}, 0
+    for _ in range(args.repeats):  # interleaved, so all see the same machine load
+        for name, make in configs.items():
+            # one cluster open at a time: a LocalCluster's scheduler runs in this process,
+            # and an idle one would count in the next configuration's client CPU
+            with make() as ex:
+                run_sweep(Study(case, executor=ex), _params(8))  # warm-up: workers, numba
+                wall, busy, f, cpu, rows = _once(ex, case, params)
+            failed += f
+            tables[name] = rows
+            if wall < best[name][0]:
+                best[name] = (wall, busy, cpu)
     t_serial, t1, t2 = best["serial"][0], best["dask1"][0], best["dask2"][0]
+    serial_cpu = best["serial"][2]["client_s"]
     out.update({
         "in_process_points_per_s": n / t_serial,
+        "in_process_points_per_cpu_s": n / serial_cpu,
         "dask_1_worker_points_per_s_per_core": n / t1,
         "dask_2_workers_points_per_s": n / t2,
         "dask_2_workers_points_per_s_per_core": n / t2 / 2,
         "speedup_2_workers": t1 / t2,
+        "speedup_2_workers_over_in_process": t_serial / t2,
         # summed per-point compute time over (wall time x workers): the framework's own
         # parallel efficiency, apart from CPU contention on a shared machine
         "parallel_efficiency_2_workers": best["dask2"][1] / (2 * t2),
         "parallel_efficiency_1_worker": best["dask1"][1] / t1,
-        "load_average_1min": os.getloadavg()[0],
+        "cpu": {k: _cpu_figures(n, v[0], v[2], serial_cpu) for k, v in best.items()},
+        "identical_tables": len(set(tables.values())) == 1,
+        "load_average_end": os.getloadavg(),
         "failed_points": failed,
         "target_points_per_s_per_core": TARGET_POINTS_PER_S_PER_CORE,
         "target_speedup_2_workers": TARGET_SPEEDUP_2,
     })
+    if args.scheduler:
+        out["speedup_external_over_in_process"] = t_serial / best["external"][0]
     out["meets_throughput_target"] = (out["dask_1_worker_points_per_s_per_core"]
                                       >= TARGET_POINTS_PER_S_PER_CORE)
     out["meets_speedup_target"] = out["speedup_2_workers"] >= TARGET_SPEEDUP_2

@@ -132,18 +132,21 @@ def chatter_flags(log: np.ndarray, k: int, *, stop_lift_m: float | None) -> dict
     gap = IMPACT_EXCURSION_FRACTION * peak
     from_seat, from_stop = np.inf, np.inf   # farthest since the last contact (unknown: far)
     flags: dict[float, bool] = {}
+    # the walk reads Python numbers (numpy scalars cost several times more per step)
+    walk = list(zip(kinds.tolist(), rows[:, EV_VALUE].tolist(), rows[:, EV_T].tolist(),
+                    strict=True))
     for _pass in range(2):
-        for r, kind in zip(rows, kinds, strict=True):
+        for kind, value, when in walk:
             if kind in extrema_kinds:
-                from_seat = max(from_seat, r[EV_VALUE])
-                from_stop = max(from_stop, stop - r[EV_VALUE])
+                from_seat = max(from_seat, value)
+                from_stop = max(from_stop, stop - value)
             elif kind in seat_kinds:
                 if kind == seat_kinds[0]:
-                    flags[float(r[EV_T])] = not from_seat >= gap
+                    flags[when] = not from_seat >= gap
                 from_seat, from_stop = 0.0, max(from_stop, stop)
             elif kind in stop_kinds:
                 if kind == stop_kinds[0]:
-                    flags[float(r[EV_T])] = not from_stop >= gap
+                    flags[when] = not from_stop >= gap
                 from_seat, from_stop = max(from_seat, stop), 0.0
     return flags
 

@@ -1,0 +1,114 @@
+"""PDSim's reciprocating-compressor example, solved to its periodic steady state; prints JSON.
+
+Run by benchmarks/bench_pdsim.py with an interpreter that has PDSim installed (PDSim needs its
+Cython extensions built: ``pip install`` from a checkout of github.com/ibell/pdsim; the PyPI
+sdist ships no .pyx sources). The compressor is examples/recip_compressor.py of PDSim (MIT
+licence, I. Bell), commit 54d593b, with its inputs unchanged; only the plots and the HDF5
+file are left out, and the results are printed. ``--no-leakage`` leaves out the piston
+leakage path (for a comparison with reedsim's piston_gap_m = 0); ``--eps`` sets both of
+PDSim's convergence tolerances (the example's: 0.03).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from math import pi
+
+import numpy as np
+from CoolProp import State
+from PDSim.core.containers import ControlVolume, Tube
+from PDSim.flow.flow import FlowPath
+from PDSim.flow.flow_models import ValveModel
+from PDSim.recip.core import Recip
+
+
+def build(*, leakage: bool = True) -> Recip:
+    """examples/recip_compressor.py, Compressor(), up to the solve."""
+    recip = Recip()
+    recip.piston_stroke = 0.02
+    recip.piston_diameter = 0.02
+    recip.piston_length = 0.02
+    recip.omega = 377
+    recip.crank_length = 0.01
+    recip.connecting_rod_length = 0.04
+    recip.x_TDC = 0.003
+    recip.d_discharge = 0.0059
+    recip.d_suction = recip.d_discharge
+    recip.h_shell = 0.010
+    recip.A_shell = pi * 10 * 2 * (0.0254**2)
+    recip.Tamb = 298
+    recip.mu_oil = 0.0086
+    recip.delta_gap = 10e-6
+    recip.eta_motor = 0.95
+    recip.shell_volume = 100e-6
+    recip.pre_solve()
+    recip.Vdisp = recip.Vdisp()
+    ref = "R410A"
+    inlet = State.State(ref, dict(T=289.15, D=33.1))
+    p_out = inlet.p * 2.5
+    outlet = State.State(ref, {"T": recip.guess_outlet_temp(inlet, p_out), "P": p_out})
+    mdot_guess = inlet.rho * recip.Vdisp * recip.omega / (2 * pi)
+    recip.add_CV(ControlVolume(key="A", initialState=outlet.copy(), VdVFcn=recip.V_dV,
+                               becomes="A"))
+    recip.add_CV(ControlVolume(key="shell", initialState=inlet.copy(), VdVFcn=recip.V_shell,
+                               becomes="shell"))
+    recip.add_tube(Tube(key1="inlet.1", key2="inlet.2", L=0.03, ID=0.02, mdot=mdot_guess,
+                        State1=inlet.copy(), fixed=1, TubeFcn=recip.TubeCode))
+    recip.add_tube(Tube(key1="outlet.1", key2="outlet.2", L=0.03, ID=0.02, mdot=mdot_guess,
+                        State2=outlet.copy(), fixed=2, TubeFcn=recip.TubeCode))
+    recip.add_flow(FlowPath(key1="shell", key2="inlet.2", MdotFcn=recip.Inlet))
+    recip.add_flow(FlowPath(key1="inlet.2", key2="A", MdotFcn=recip.Suction))
+    recip.add_flow(FlowPath(key1="outlet.1", key2="A", MdotFcn=recip.Discharge))
+    if leakage:
+        recip.add_flow(FlowPath(key1="shell", key2="A", MdotFcn=recip.PistonLeakage))
+    E, h_valve, l_valve, a_valve = 1.93e11, 0.0001532, 0.018, 0.0140
+    rho_valve, C_D, d_valve, x_stopper = 8000, 1.17, 0.007, 0.0018
+    inertia = d_valve * h_valve**3 / 12
+    k_valve = 6 * E * inertia / (a_valve**2 * (3 * l_valve - a_valve))
+    m_eff = (1 / 3) * rho_valve * l_valve * d_valve * h_valve
+    for name, up, down in (("suction", "inlet.2", "A"), ("discharge", "A", "outlet.1")):
+        valve = ValveModel(d_valve=d_valve, d_port=recip.d_discharge, C_D=C_D,
+                           rho_valve=rho_valve, x_stopper=x_stopper, m_eff=m_eff,
+                           k_valve=k_valve, x_tr=0.25 * (recip.d_discharge**2 / d_valve),
+                           key_up=up, key_down=down)
+        setattr(recip, f"{name}_valve", valve)
+        recip.add_valve(valve)
+    recip.connect_callbacks(endcycle_callback=recip.endcycle_callback,
+                            heat_transfer_callback=recip.heat_transfer_callback,
+                            lumps_energy_balance_callback=recip.lump_energy_balance_callback)
+    recip.valve_constants = {"k_valve_n_m": k_valve, "m_eff_kg": m_eff}
+    return recip
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--no-leakage", action="store_true")
+    ap.add_argument("--eps", type=float, default=3e-2)
+    args = ap.parse_args(argv)
+    recip = build(leakage=not args.no_leakage)
+    c0, t0 = time.process_time(), time.perf_counter()
+    recip.solve(key_inlet="inlet.1", key_outlet="outlet.2", solver_method="RK45",
+                OneCycle=False, UseNR=True, eps_cycle=args.eps, eps_energy_balance=args.eps)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+    n = recip.Ntheta
+    xv = np.asarray(recip.xValves)
+    out = {"cpu_s": cpu, "wall_s": wall, "leakage": not args.no_leakage, "eps": args.eps,
+           "mass_flow_kg_s": recip.mdot, "indicated_power_w": 1e3 * recip.Wdot_pv,
+           "enthalpy_rise_power_w": 1e3 * recip.Wdot, "volumetric_efficiency": recip.eta_v,
+           "lump_temperature_k": float(np.ravel(recip.Tlumps)[0]),
+           "suction_peak_lift_m": float(xv[0, :n].max()),
+           "discharge_peak_lift_m": float(xv[2, :n].max()),
+           "suction_pressure_pa": 1e3 * recip.Tubes.Nodes["inlet.1"].p,
+           "discharge_pressure_pa": 1e3 * recip.Tubes.Nodes["outlet.2"].p,
+           "suction_valve_inlet_temperature_k": recip.Tubes.Nodes["inlet.2"].T,
+           "max_cylinder_pressure_pa": 1e3 * float(np.max(recip.p[0, :n])),
+           **recip.valve_constants}
+    sys.stdout.write("PDSIM_RESULT " + json.dumps(out) + "\n")  # PDSim prints progress too
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -25,6 +25,9 @@ whether the children could write ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` uns
 set every start compiles the sources again (about 0.1-0.3 s per command).
 ``--scheduler ADDRESS``: also time the sweep on that dask scheduler (its workers) against
 the in-process sweep, and check that the two tables are identical.
+``sweep_2_workers_cpu_speedup`` (and ``sweep_external_scheduler_cpu_speedup``): the
+in-process sweep's CPU over the busiest worker's CPU in the fastest run; on a machine whose
+other jobs hold the cores this is the speed-up two free cores would give (reported only).
 """
 
 from __future__ import annotations
@@ -141,17 +144,23 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
         execs["external"] = DaskExecutor(address=scheduler)
     wall = {k: float("inf") for k in execs}
     cpu_serial = float("inf")
+    worker_cpu = {}   # the busiest worker's CPU seconds, from the fastest run
     tables = {}
     try:
         for ex in execs.values():  # warm-up: worker start, numba load, gas tables
             run_sweep(Study(case, executor=ex), _sweep_params(8))
         for _ in range(repeats):  # interleaved: every executor sees the same machine load
             for name, ex in execs.items():
+                w0 = None if name == "serial" else ex.client.run(time.process_time)
                 c0, t0 = time.process_time(), time.perf_counter()
                 tables[name] = run_sweep(Study(case, executor=ex), params)
-                wall[name] = min(wall[name], time.perf_counter() - t0)
+                elapsed = time.perf_counter() - t0
                 if name == "serial":
                     cpu_serial = min(cpu_serial, time.process_time() - c0)
+                elif elapsed < wall[name]:
+                    w1 = ex.client.run(time.process_time)
+                    worker_cpu[name] = max(w1[w] - w0.get(w, 0.0) for w in w1)
+                wall[name] = min(wall[name], elapsed)
     finally:
         for ex in execs.values():
             ex.close()
@@ -162,10 +171,14 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
            "identical_tables": len({_table_text(t) for t in tables.values()}) == 1,
            "sweep_1_worker_points_per_cpu_s": n / cpu_serial,
            "sweep_1_worker_points_per_wall_s": n / wall["serial"],
-           "sweep_2_workers_speedup": wall["serial"] / wall["dask2"]}
+           "sweep_2_workers_speedup": wall["serial"] / wall["dask2"],
+           # in-process CPU over the busiest worker's CPU: the wall-time speed-up two free
+           # cores would give (the per-point work is what the workers' CPU is)
+           "sweep_2_workers_cpu_speedup": cpu_serial / worker_cpu["dask2"]}
     if scheduler:
         out["external_wall_s"] = wall["external"]
         out["sweep_external_scheduler_speedup"] = wall["serial"] / wall["external"]
+        out["sweep_external_scheduler_cpu_speedup"] = cpu_serial / worker_cpu["external"]
     return out
 
 

@@ -129,11 +129,17 @@ class DaskExecutor:
         logger.info("starting a dask LocalCluster with %d workers", self.n_workers)
         # the in-process scheduler logs its start and close at INFO: keep the CLI quiet
         logging.getLogger("distributed").setLevel(max(logging.WARNING, logger.getEffectiveLevel()))
-        self._cluster = LocalCluster(
-            n_workers=self.n_workers, threads_per_worker=1, processes=True,
-            # no fixed dashboard port: None would still bind the scheduler's HTTP server to
-            # 8787 and warn when another cluster holds it; a free local port never clashes
-            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+        import dask
+
+        # no statistical profiler in the workers: sampling every worker's stack costs about
+        # 1.6 % of a core per worker, idle or not (measured: 0.036 -> 0.020 CPU s per s)
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            self._cluster = LocalCluster(
+                n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                # no fixed dashboard port: None would still bind the scheduler's HTTP server
+                # to 8787 and warn when another cluster holds it; a free local port never
+                # clashes
+                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
         return Client(self._cluster)
 
     def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None,

@@ -23,7 +23,7 @@ def test_the_pdsim_case_has_pdsims_pressures():
     p_evap = CP.PropsSI("P", "T", op["evaporating_temperature_k"], "Q", 1, "R410A")
     p_cond = CP.PropsSI("P", "T", op["condensing_temperature_k"], "Q", 1, "R410A")
     # the temperatures are CoolProp's dew points of those pressures, printed to 17 digits:
-    # measured 6.7e-16 and 5.6e-16; 1e-9 leaves room for another CoolProp version's solver
-    assert p_evap == pytest.approx(p_in, rel=1e-9)
-    assert p_cond == pytest.approx(2.5 * p_in, rel=1e-9)
+    # measured 6.7e-16 and 5.6e-16 (round-off of the saturation solve): 15x that
+    assert p_evap == pytest.approx(p_in, rel=1e-14)
+    assert p_cond == pytest.approx(2.5 * p_in, rel=1e-14)
     assert op["speed_hz"] == pytest.approx(377 / (2 * 3.141592653589793), rel=1e-15)

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rom.events import PROMINENCE_FRACTION
+from rom.events import PROMINENCE_FRACTION, among
 
 #: an arrival is an impact (not a hop of the chatter after one) when the reed has been this
 #: fraction of the peak lift away from the contact surface since it last touched it
@@ -93,7 +93,7 @@ def valve_impacts(log: np.ndarray, k: int, valve, period_s: float) -> list[Impac
 
     if log.size == 0:
         return []
-    rows = log[(log[:, EV_VALVE] == k) & np.isin(log[:, EV_KIND], IMPACT_EVENTS)]
+    rows = log[(log[:, EV_VALVE] == k) & among(log[:, EV_KIND], IMPACT_EVENTS)]
     n = len(valve.modes)
     nmax = (log.shape[1] - EV_Q) // 2
     coef = valve.stress_per_modal_coordinate_pa
@@ -126,24 +126,27 @@ def chatter_flags(log: np.ndarray, k: int, *, stop_lift_m: float | None) -> dict
     rows = rows[np.argsort(rows[:, EV_T], kind="stable")]
     kinds = rows[:, EV_KIND].astype(int)
     stop = stop_lift_m or 0.0
-    extrema = rows[np.isin(kinds, extrema_kinds), EV_VALUE]
+    extrema = rows[among(kinds, extrema_kinds), EV_VALUE]
     peak = max([float(extrema.max()) if extrema.size else 0.0,
-                stop if np.isin(kinds, stop_kinds).any() else 0.0])
+                stop if among(kinds, stop_kinds).any() else 0.0])
     gap = IMPACT_EXCURSION_FRACTION * peak
     from_seat, from_stop = np.inf, np.inf   # farthest since the last contact (unknown: far)
     flags: dict[float, bool] = {}
+    # the walk reads Python numbers (numpy scalars cost several times more per step)
+    walk = list(zip(kinds.tolist(), rows[:, EV_VALUE].tolist(), rows[:, EV_T].tolist(),
+                    strict=True))
     for _pass in range(2):
-        for r, kind in zip(rows, kinds, strict=True):
+        for kind, value, when in walk:
             if kind in extrema_kinds:
-                from_seat = max(from_seat, r[EV_VALUE])
-                from_stop = max(from_stop, stop - r[EV_VALUE])
+                from_seat = max(from_seat, value)
+                from_stop = max(from_stop, stop - value)
             elif kind in seat_kinds:
                 if kind == seat_kinds[0]:
-                    flags[float(r[EV_T])] = not from_seat >= gap
+                    flags[when] = not from_seat >= gap
                 from_seat, from_stop = 0.0, max(from_stop, stop)
             elif kind in stop_kinds:
                 if kind == stop_kinds[0]:
-                    flags[float(r[EV_T])] = not from_stop >= gap
+                    flags[when] = not from_stop >= gap
                 from_seat, from_stop = max(from_seat, stop), 0.0
     return flags
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from rom._jit import kernel, kernel_inline
 
@@ -54,7 +53,6 @@ ILLINOIS_ITERATIONS = 60
 EVENT_TOLERANCE = 1e-12   # bracket width, as a fraction of the step
 
 
-@njit(cache=True)
 def workspace(ny):
     """Work arrays of a step: stages ks[0..6] (k1..k7), stage state, 5th-order solution,
     dense-output state and the dense-output coefficients."""

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from enum import IntEnum
 
-from rom._jit import kernel, kernel_inline
+from rom._jit import A1, A2, A3, F8, I8, kernel_inline, kernel_typed
 
 
 class ValveState(IntEnum):
@@ -95,7 +95,7 @@ M_OMEGA, M_ZETA, M_PHI, M_GAMMA = range(4)
 FT_AEF, FT_AFE = 1, 3
 
 
-@kernel
+@kernel_typed(F8, F8, F8, F8, F8)
 def nozzle(area, p0, rho0, p1, kappa):
     """Isentropic compressible orifice mass flow from stagnation (p0, rho0) to p1 (>= 0)."""
     if area <= 0.0 or p0 <= p1:
@@ -124,7 +124,7 @@ def orifice_flux(area, pa, rho_a, h_a, pb, rho_b, h_b, kappa):
     return mf, mf * h_b
 
 
-@kernel
+@kernel_typed(F8, A3, I8, I8, I8)
 def hermite(x, ft, k, nk, col):
     """Monotone cubic (PCHIP) value at x of table k of ft (tables, rows, columns: x, then
     value / slope pairs); clamped to the table range."""
@@ -236,7 +236,7 @@ def contact_event_values(state, x, lam, vp, k, g, j):
         g[j + AT_SEAT] = -lam + 1e-300
 
 
-@kernel
+@kernel_typed(I8, I8, A1, I8, I8, A3, A2, I8)
 def contact_event(side, state, y, o, n, modes, vp, k):
     """Impact (or rest) of a free valve at the seat or the stop, or release of a held one.
 

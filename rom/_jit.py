@@ -21,7 +21,16 @@ it cannot quietly change results.
 
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, types
 
-kernel = njit(cache=True, _nrt=False)
+F8, I8 = types.float64, types.int64
+A1, A2, A3 = (types.Array(types.float64, ndim, "C") for ndim in (1, 2, 3))
+
+kernel = njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
 kernel_inline = njit(cache=True, inline="always", _nrt=False)
+
+
+def kernel_typed(*arg_types):
+    """``kernel`` compiled for the one signature ``arg_types`` (at import, or loaded from the
+    cache then)."""
+    return njit(arg_types, cache=True, _nrt=False, no_cfunc_wrapper=True)

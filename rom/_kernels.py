@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from rom import _dopri as D
 from rom._dynamics import (
@@ -45,7 +44,7 @@ from rom._dynamics import (
     orifice_flux,
 )
 from rom._gas import gas_eval
-from rom._jit import kernel, kernel_inline
+from rom._jit import A1, A2, A3, F8, I8, kernel, kernel_inline, kernel_typed
 from rom.properties import G_KAPPA
 
 __all__ = ["FREE", "SEAT", "STOP", "PRESCRIBED", "IDEAL_OPEN", "IDEAL_CLOSED"]
@@ -340,7 +339,14 @@ def event_values(flags, aux, vp, g):
             g[2 * k] = aux[A_VDOT] if k == 0 else -aux[A_VDOT]
 
 
-@kernel
+@kernel_inline
+def _log_modal_state(ev, row, y, o, n, nmax):
+    for i in range(n):
+        ev[row, EV_Q + i] = y[o + i]
+        ev[row, EV_Q + nmax + i] = y[o + n + i]
+
+
+@kernel_typed(I8, I8, F8, A1, A1, A2, A3, A2, I8)
 def apply_event(side, k, t, y, flags, vp, modes, ev, nev):
     """Impact, rest, release or ideal-valve switch of valve k; logs contact events in ev
     as (time, valve, EventKind, speed). Returns the new event count."""
@@ -366,13 +372,6 @@ def apply_event(side, k, t, y, flags, vp, modes, ev, nev):
 
 
 @kernel_inline
-def _log_modal_state(ev, row, y, o, n, nmax):
-    for i in range(n):
-        ev[row, EV_Q + i] = y[o + i]
-        ev[row, EV_Q + nmax + i] = y[o + n + i]
-
-
-@kernel_inline
 def _port_rate(y, o, n, modes, k):
     xd = 0.0
     for i in range(n):
@@ -389,7 +388,7 @@ def _dense_port_rate(rc, s, o, n, modes, k):
     return xd
 
 
-@kernel
+@kernel_typed(F8, F8, F8, A2, A1, A1, A2, A3, A2, I8, A1)
 def log_extrema(t, h, s_end, rc, y, flags, vp, modes, ev, nev, yd):
     """Log the lift maxima and minima of each free valve inside the accepted step
     ``[t, t + s_end h]`` (a sign change of the port velocity, located by bisection on the
@@ -433,7 +432,7 @@ def log_extrema(t, h, s_end, rc, y, flags, vp, modes, ev, nev, yd):
 # one revolution
 
 
-@kernel
+@kernel_inline
 def _try_step(t, h, y, flags, P, ks, yt, y1, aux1):
     """The six new stages of a Dormand-Prince step into ks[1..6]; the 5th-order solution
     into y1 (its right-hand side is k7)."""
@@ -446,7 +445,7 @@ def _try_step(t, h, y, flags, P, ks, yt, y1, aux1):
         y1[i] = yt[i]
 
 
-@kernel
+@kernel_inline
 def _locate(j, g_lo, g_hi, t, h, rc, flags, P, yd, yt, aux, gtmp, br):
     """Fraction of the step where event function j crosses zero, and the RHS calls."""
     geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
@@ -464,7 +463,7 @@ def _locate(j, g_lo, g_hi, t, h, rc, flags, P, yd, yt, aux, gtmp, br):
     return br[1], n_rhs
 
 
-@kernel
+@kernel_inline
 def _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br):
     """The earliest event of the accepted step: (fraction, index or -1, RHS calls)."""
     s_ev = 2.0
@@ -480,7 +479,7 @@ def _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br):
     return s_ev, i_ev, n_rhs
 
 
-@kernel
+@kernel_inline
 def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd, yt, aux):
     """Samples on the uniform crank-angle grid up to t_stop; returns the next sample index."""
     geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
@@ -502,7 +501,7 @@ def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd
     return next_out
 
 
-@kernel
+@kernel_inline
 def _release_pulled(t, y, flags, P, ev, nev, k1, aux, g0):
     """A valve held on its seat or stop but already pulled off it (multiplier <= 0) is
     released before the first step (the rig's rule, docs/interfaces.md "Contact")."""
@@ -513,7 +512,7 @@ def _release_pulled(t, y, flags, P, ev, nev, k1, aux, g0):
     return nev
 
 
-@kernel
+@kernel_inline
 def _restart(t, y, flags, P, k1, aux, g0):
     """Right-hand side and event functions at the start or after an event."""
     geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
@@ -521,7 +520,7 @@ def _restart(t, y, flags, P, k1, aux, g0):
     event_values(flags, aux, vp, g0)
 
 
-@kernel
+@kernel_inline
 def _switch(side, k, t, y, flags, P, ev, nev, k1, aux, g0):
     """Apply an event of valve k at (t, y) and restart; returns the new event count."""
     nev = apply_event(side, k, t, y, flags, P[6], P[7], ev, nev)
@@ -530,20 +529,21 @@ def _switch(side, k, t, y, flags, P, ev, nev, k1, aux, g0):
     return nev
 
 
-@njit(cache=True)
 def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
     """Integrate one revolution from t0; returns y, flags, samples, event log and counters
     (steps, RHS calls, rejected steps, events, samples, 1 if the revolution completed).
 
-    The arrays are allocated here; the step loop (:func:`_revolution`) allocates nothing."""
+    The arrays are allocated here, in Python; the compiled step loop (:func:`_revolution`)
+    allocates nothing. ``flags`` is changed in place (and returned)."""
     ny = y0.size
-    y = y0.copy()
+    y = np.array(y0, dtype=np.float64)
     W = D.workspace(ny) + (np.zeros(N_AUX), np.zeros(N_AUX), np.zeros(N_EVENTS),
                            np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(5))
     samples = np.zeros((n_out, N_SAMPLE + ny))
     ev = np.zeros((EVENT_LOG_ROWS, EV_Q + 2 * P[7].shape[1]))
     counters = np.zeros(6)
-    _revolution(t0, y, flags, P, W, atol, rtol, hmax, samples, ev, counters)
+    _revolution(float(t0), y, flags, P, W, atol, float(rtol), float(hmax), samples, ev,
+                counters)
     return y, flags, samples, ev[:min(int(counters[3]), ev.shape[0])], counters
 
 

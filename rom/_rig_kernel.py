@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from rom import _dopri as D
 from rom._dynamics import (
@@ -36,7 +35,7 @@ from rom._dynamics import (
     nozzle,
     orifice_flux,
 )
-from rom._jit import kernel, kernel_inline
+from rom._jit import A1, A2, A3, F8, I8, kernel, kernel_inline, kernel_typed
 
 __all__ = ["FREE", "SEAT", "STOP", "N_VP"]
 
@@ -148,7 +147,7 @@ def event_values(flag, aux, vp, gv):
     contact_event_values(flag, aux[A_X], aux[A_LAM], vp, 0, gv, 0)
 
 
-@kernel
+@kernel_typed(I8, F8, A1, I8, A2, A3, A2, I8)
 def apply_event(side, t, y, flag, vp, modes, ev, nev):
     """Impact (or rest) at the seat or the stop, or release; logs (time, EventKind, speed)
     in ev[nev]; returns the new state."""
@@ -160,7 +159,7 @@ def apply_event(side, t, y, flag, vp, modes, ev, nev):
     return new
 
 
-@kernel
+@kernel_inline
 def _try_step(t, h, y, flag, P, ks, yt, y1, aux1):
     """The six new stages of a Dormand-Prince step into ks[1..6]; the 5th-order solution
     into y1 (its right-hand side is k7)."""
@@ -173,7 +172,7 @@ def _try_step(t, h, y, flag, P, ks, yt, y1, aux1):
         y1[i] = yt[i]
 
 
-@kernel
+@kernel_inline
 def _locate(j, g_lo, g_hi, t, h, rc, flag, P, yd, yt, aux, gtmp, br):
     """Fraction s of the step where event j crosses zero (Illinois regula falsi)."""
     g, disc, trace, vp, modes, ft = P
@@ -188,7 +187,7 @@ def _locate(j, g_lo, g_hi, t, h, rc, flag, P, yd, yt, aux, gtmp, br):
     return br[1]
 
 
-@kernel
+@kernel_inline
 def _first_event(t, h, rc, flag, P, g0, g1, yd, yt, aux, gtmp, br):
     """The earliest event of the accepted step: (fraction, index or -1)."""
     s_ev = 2.0
@@ -201,7 +200,7 @@ def _first_event(t, h, rc, flag, P, g0, g1, yd, yt, aux, gtmp, br):
     return s_ev, i_ev
 
 
-@kernel
+@kernel_inline
 def _store(samples, i, t, flag, aux, y):
     """Sample row i: time, contact flag, the aux vector, the state."""
     samples[i, 0] = t
@@ -212,7 +211,7 @@ def _store(samples, i, t, flag, aux, y):
         samples[i, 2 + N_AUX + c] = y[c]
 
 
-@kernel
+@kernel_inline
 def _write_samples(samples, next_out, t_end, t, h, t_stop, rc, flag, P, yd, yt, aux):
     """Samples at t_end i / (n_out - 1) up to t_stop; returns the next sample index."""
     g, disc, trace, vp, modes, ft = P
@@ -228,7 +227,7 @@ def _write_samples(samples, next_out, t_end, t, h, t_stop, rc, flag, P, yd, yt, 
     return next_out
 
 
-@kernel
+@kernel_inline
 def _switch(side, t, y, flag, P, ev, nev, k1, aux, g0):
     """Apply an event at (t, y) and restart the event functions; returns the new state."""
     flag = apply_event(side, t, y, flag, P[3], P[4], ev, nev)
@@ -237,7 +236,7 @@ def _switch(side, t, y, flag, P, ev, nev, k1, aux, g0):
     return flag
 
 
-@kernel
+@kernel_inline
 def _restart(t, y, flag, P, k1, aux, g0):
     """Right-hand side and event functions at the start or after an event."""
     g, disc, trace, vp, modes, ft = P
@@ -245,19 +244,20 @@ def _restart(t, y, flag, P, k1, aux, g0):
     event_values(flag, aux, vp, g0)
 
 
-@njit(cache=True)
 def integrate(t_end, y0, flag0, P, atol, rtol, hmax, n_out):
     """Integrate from t = 0 to t_end; samples at t_end i / (n_out - 1). Returns samples, the
     event log and counters (steps, rejected steps, events, samples, 1 if complete).
 
-    The arrays are allocated here; the step loop (:func:`_run`) allocates nothing."""
-    y = y0.copy()
+    The arrays are allocated here, in Python; the compiled step loop (:func:`_run`)
+    allocates nothing."""
+    y = np.array(y0, dtype=np.float64)
     W = D.workspace(y0.size) + (np.zeros(N_AUX), np.zeros(N_AUX), np.zeros(N_EVENTS),
                                 np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(5))
     samples = np.zeros((n_out, 2 + N_AUX + y0.size))
     ev = np.zeros((EVENT_LOG_ROWS, 3))
     counters = np.zeros(5)
-    _run(t_end, y, int(flag0), P, W, atol, rtol, hmax, samples, ev, counters)
+    _run(float(t_end), y, int(flag0), P, W, atol, float(rtol), float(hmax), samples, ev,
+         counters)
     next_out, nev = int(counters[3]), int(counters[2])
     return samples[:next_out], ev[:min(nev, ev.shape[0])], counters
 

@@ -310,7 +310,7 @@ def jit_files(root: Path) -> set[str]:
     pkgs = ("reedcore", "geometry", "fem", "cfd", "rom", "reedsim")
     found: set[str] = set()
     todo = [p for pkg in pkgs for p in (root / pkg).rglob("*.py")
-            if "njit" in p.read_text(encoding="utf-8")]
+            if re.search(r"njit|^from rom\._jit import", p.read_text(encoding="utf-8"), re.M)]
     while todo:
         path = todo.pop()
         rel = path.relative_to(root).as_posix()

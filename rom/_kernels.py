@@ -258,12 +258,10 @@ def _quadratures(oq, p, vdot, qdot, flows, mleak, hleak, dy):
 
 
 @kernel_inline
-def _store_valve_aux(aux, k, x, xd, mf, force, lam):
+def _store_valve_motion(aux, k, x, xd, force):
     aux[A_X_S + 2 * k] = x
     aux[A_V_S + 2 * k] = xd
-    aux[A_MDOT_S + k] = mf
     aux[A_F_S + k] = force
-    aux[A_LAM_S + k] = lam
 
 
 @kernel_inline
@@ -280,7 +278,8 @@ def _store_aux(aux, p, temp, vdot, p_up, p_dn, v, qdot):
 @kernel
 def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, dy, aux):
     """Right-hand side dy/dt and auxiliary values at (t, y); the arrays are those of ``P``,
-    passed one by one. Nothing is allocated: the two valves' values are scalars."""
+    passed one by one. Nothing is allocated: the two valves' values are scalars or go
+    through aux (lift, rate, force, mass flow, multiplier)."""
     os_, od, op, oq, ny = layout(int(vp[0, VP_N]), int(vp[1, VP_N]))
     theta = geo[GEO_OMEGA] * t
     v, dvdth = volume(theta, geo)
@@ -298,10 +297,21 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
     mleak, hleak = _piston_leak(p, rho, h, mu, geo, cyl, bnd)
     cyl_state = (p, rho, h)
     st_s, st_d = int(flags[0]), int(flags[1])
-    x_s, v_s, ms, hs, f_s = _valve_flow(0, st_s, theta, y, os_, vp, modes, ft, pres, up, cyl_state,
-                                     kappa)
-    x_d, v_d, md, hd, f_d = _valve_flow(1, st_d, theta, y, od, vp, modes, ft, pres, cyl_state, dn,
-                                     kappa)
+    # one loop over the two valves (one compiled copy of the valve code, not two): the
+    # suction valve passes gas from its side state into the cylinder, the discharge valve
+    # from the cylinder out; lift, rate and force go to aux at once, the flows below
+    hs, hd = 0.0, 0.0
+    for k in range(2):
+        a, b = (up, cyl_state) if k == 0 else (cyl_state, dn)
+        x, xd, mf, hf, force = _valve_flow(k, int(flags[k]), theta, y, os_ if k == 0 else od,
+                                           vp, modes, ft, pres, a, b, kappa)
+        _store_valve_motion(aux, k, x, xd, force)
+        aux[A_MDOT_S + k] = mf
+        if k == 0:
+            hs = hf
+        else:
+            hd = hf
+    ms, md = aux[A_MDOT_S], aux[A_MDOT_D]
     gas = (m, rho, u, h, p, dp_drho, dp_du)
     if st_s == IDEAL_OPEN:
         ms = _ideal_valve_flow(ms - md - mleak, hs - hd - hleak, up[2], gas, v, vdot, qdot)
@@ -312,14 +322,16 @@ def evaluate(t, y, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace
         hd = -mv * h
     dy[0] = ms - md - mleak
     dy[1] = hs - hd - hleak - p * vdot + qdot
-    lam_s = _valve_dynamics(y, st_s, os_, vp, modes, 0, x_s, v_s, f_s, dy)
-    lam_d = _valve_dynamics(y, st_d, od, vp, modes, 1, x_d, v_d, f_d, dy)
+    for k in range(2):
+        aux[A_LAM_S + k] = _valve_dynamics(y, int(flags[k]), os_ if k == 0 else od, vp, modes,
+                                           k, aux[A_X_S + 2 * k], aux[A_V_S + 2 * k],
+                                           aux[A_F_S + k], dy)
     flows = (ms, hs, md, hd)
     _plenum_rhs(y, op, oq, pl, bnd, up, dn, flows, dy)
     _quadratures(oq, p, vdot, qdot, flows, mleak, hleak, dy)
     _store_aux(aux, p, temp, vdot, up[0], dn[0], v, qdot)
-    _store_valve_aux(aux, 0, x_s, v_s, ms, f_s, lam_s)
-    _store_valve_aux(aux, 1, x_d, v_d, md, f_d, lam_d)
+    aux[A_MDOT_S] = ms
+    aux[A_MDOT_D] = md
 
 
 # ---------------------------------------------------------------------------------------

@@ -16,6 +16,8 @@ have two cores. The sweep tables (in-process, LocalCluster, external scheduler) 
 identical and have no failed point, always.
 
 ``--quick`` (CI): 100 sweep points, 2 repeats, no empty-cache or first-run ``reedsim run``.
+Without it the commands also report ``kernel_cold_compile``: the numba kernels compiled into
+an empty cache and one default-case ``simulate`` (the kernels' share of the first run).
 
 A warm ``reedsim cycle`` reads its cycle and entitlement from the stage cache (the one the
 warm-up run fills) and imports no numba; its figure is checked on CPU time and on wall time.
@@ -77,6 +79,8 @@ def _best(argv, repeats, env=None) -> dict:
 
 
 REEDSIM = [sys.executable, "-m", "reedsim.cli"]
+COLD_COMPILE = ("from reedsim import case; from reedsim.pipeline import build; "
+                "import rom.cycle as C; C.simulate(build.cycle_inputs(case.load()))")
 
 
 def command_figures(repeats: int, quick: bool) -> dict:
@@ -111,6 +115,11 @@ def command_figures(repeats: int, quick: bool) -> dict:
                        REEDSIM_CACHE_DIR=str(tmp / "user-cache"))
             fig["run_first_after_install"] = _child(
                 run + [str(tmp / "out-first"), "--cache", str(tmp / "st-first")], env)
+            # the kernels' share of it: compile into an empty numba cache and one simulate,
+            # property tables warm (reported only; docs/pipeline.md "Kernel compile time")
+            fig["kernel_cold_compile"] = _child(
+                [sys.executable, "-c", COLD_COMPILE],
+                dict(os.environ, NUMBA_CACHE_DIR=str(tmp / "numba-cold")))
     return fig
 
 

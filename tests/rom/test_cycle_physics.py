@@ -91,7 +91,9 @@ def test_max_cycles_is_the_number_of_revolutions_allowed(default_inputs, default
 
 
 def _ideal_gas_inputs(default_case, **changes):
-    case = default_case.replace({"cylinder.gas_model": "ideal", **changes})
+    # a fixed inlet state (the default case's shell balance would move it)
+    case = default_case.replace({"cylinder.gas_model": "ideal",
+                                 "suction_heating.model": "effectiveness", **changes})
     return build.cycle_inputs(case)
 
 

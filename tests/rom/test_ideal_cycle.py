@@ -18,7 +18,8 @@ from rom.cycle import SolverOptions, simulate
 
 def _ideal(case, gas_kind, n=None):
     changes = {"cylinder.heat_transfer": "none", "cylinder.piston_gap_m": 0.0,
-               "cylinder.gas_model": gas_kind}
+               "cylinder.gas_model": gas_kind,
+               "suction_heating.model": "effectiveness"}   # a fixed inlet state
     if n is not None:
         changes["cylinder.polytropic_exponent"] = n
     case = case.replace(changes)

@@ -286,7 +286,7 @@ def test_a_chatter_sequence_counts_as_one_impact():
 
 
 def test_default_impacts_count_the_slams_not_the_chatter(default_result):
-    """The default suction reed slams the seat four times (the flutter returns at 3.26,
+    """The default suction reed slams the seat four times (the flutter returns at 3.27,
     2.33, 1.62 and 0.91 m/s) and then chatters to rest; the discharge reed hits its stop
     twice and the seat twice. Each counted impact follows a logged excursion of at least
     5 % of the peak lift from that surface, each chatter hop a smaller one; the list keeps
@@ -312,7 +312,7 @@ def test_default_impacts_count_the_slams_not_the_chatter(default_result):
             if last.size:   # (the first arrival's excursion wraps round the revolution)
                 assert imp["chatter"] == (reached < IMPACT_EXCURSION_FRACTION * peak)
     speeds = [i["velocity_m_s"] for i in default_result.suction.impacts if not i["chatter"]]
-    assert speeds == pytest.approx([3.26, 2.33, 1.62, 0.91], abs=0.01)
+    assert speeds == pytest.approx([3.27, 2.33, 1.62, 0.91], abs=0.01)
 
 
 def test_located_opening_of_a_cubic_lift_is_exact():

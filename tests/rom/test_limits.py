@@ -148,7 +148,9 @@ def test_static_lift_under_constant_pressure_is_dp_afe_over_k(suction):
 def _ideal_gas_case(default_case, **changes):
     from reedsim import build
 
-    case = default_case.replace({"cylinder.gas_model": "ideal", **changes})
+    # a fixed inlet state (the default case's shell balance would move it)
+    case = default_case.replace({"cylinder.gas_model": "ideal",
+                                 "suction_heating.model": "effectiveness", **changes})
     return build.cycle_inputs(case)
 
 

@@ -69,8 +69,9 @@ def test_second_mode_without_port_coupling_changes_nothing(default_inputs, defau
                    1e-6 * m1.gamma_port)
     two = replace(default_inputs.suction, modes=(m1, m2))
     r = simulate(replace(default_inputs, suction=two))
-    # measured 1.2e-6 (periodic-state noise); bound 1e-5
-    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=1e-5)
+    # periodic-state noise: measured 1.6e-5 at the default case's shell-balance inlet state
+    # (1.2e-6 at the former fixed-effectiveness one); bound 1e-4, the periodic tolerance
+    assert r.eer_btu_per_wh == pytest.approx(default_result.eer_btu_per_wh, rel=1e-4)
 
 
 def test_two_mode_reed_runs_and_balances(default_inputs):

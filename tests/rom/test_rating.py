@@ -112,7 +112,8 @@ def test_shell_balance_closes():
     (within the balance's tolerance of 0.005 K on T_in)."""
     case = load(None).replace({"suction_heating.model": "shell_balance",
                                "suction_heating.loss_fraction": 0.4,
-                               "suction_heating.conductance_w_k": 0.2})
+                               "suction_heating.conductance_w_k": 0.2,
+                               "suction_heating.shell_temperature_k": 350.0})
     r = simulate(build.cycle_inputs(case))
     f, g = r.figures, r.inputs.gas.rating
     heat = 0.4 * (f["electrical_power_w"] - f["indicated_power_w"]) + 0.2 * (350.0 - 305.35)
@@ -120,3 +121,24 @@ def test_shell_balance_closes():
     t_in = 305.35 + heat / (mdot * g.inlet_cp_j_kg_k)
     assert f["cylinder_inlet_temperature_k"] == pytest.approx(t_in, abs=0.01)
     assert r.summary()["rating"]["suction_heating"] == "shell_balance"
+
+
+def test_default_case_heats_its_suction_gas_by_the_shell_balance(default_balance_inputs,
+                                                                 default_balance_result,
+                                                                 default_result):
+    """The default case runs the shell heat balance (issue 14) with the Secop XV72KX fit
+    (loss fraction 0.2, 0.205 W/K, shell 340 K; its closure is checked in
+    tests/reedsim/test_calibrate.py): the gas reaches the cylinder 17.2 K above the rating
+    suction temperature (the default case's comment: measured inlets are 15-30 K above), and
+    the cycle frozen at that inlet state (the fixture the other cycle tests use) gives the
+    same EER to the periodic tolerance 1e-4."""
+    bal = default_balance_inputs.shell_balance
+    assert (bal.loss_fraction, bal.conductance_w_k, bal.shell_temperature_k) == \
+        (0.2, 0.205, 340.0)
+    r = default_balance_result
+    p = r.performance
+    t_suc = default_balance_inputs.gas.rating.suction_temperature_k
+    assert 15.0 < p.cylinder_inlet_temperature_k - t_suc < 30.0
+    assert default_result.eer_btu_per_wh == pytest.approx(r.eer_btu_per_wh, rel=1e-4)
+    # the documented catalogue band of household LBP compressors (docs/rom.md): COP 1.5-1.9
+    assert 1.5 < p.cop < 1.9

@@ -129,7 +129,8 @@ def test_integrator_converges_at_fifth_order_on_a_closed_cylinder(default_case):
     from reedsim.pipeline import build
 
     case = default_case.replace({"cylinder.gas_model": "ideal", "cylinder.heat_transfer": "none",
-                                 "cylinder.piston_gap_m": 0.0})
+                                 "cylinder.piston_gap_m": 0.0,
+                                 "suction_heating.model": "effectiveness"})
     base = build.cycle_inputs(case)
 
     def sealed(v):

@@ -29,7 +29,7 @@ from rom.events import (
 from rom.impacts import life_figures, valve_impacts
 from rom.kinematics import Kinematics
 from rom.properties import GasModel, with_inlet_temperature
-from rom.rating import ShellBalance, electrical_power_w, shaft_power_w
+from rom.rating import NO_FLOW_SHARE, ShellBalance, electrical_power_w, shaft_power_w
 from rom.valve import ValveModel
 
 logger = logging.getLogger(__name__)
@@ -418,35 +418,53 @@ def _simulate_shell_balance(inputs: CycleInputs, *, start=None) -> CycleResult:
     return _simulate_fixed(inputs, start=start, balance=bal)
 
 
-def _balance_target(inp: CycleInputs, q) -> float:
-    """The cylinder-inlet temperature the shell balance gives for the revolution's
-    quadratures ``q`` (rom/rating.py): ``T_suc + Q_gas / ((mdot + mdot_leak) cp)``, with the
-    same delivered mass flow and powers as :func:`_figures`."""
+def _balance_target(inp: CycleInputs, q) -> tuple[float, float]:
+    """``(target, delivered share)``: the cylinder-inlet temperature the shell balance gives
+    for the revolution's quadratures ``q`` (rom/rating.py), ``T_suc + Q_gas / ((mdot +
+    mdot_leak) cp)``, with the same delivered mass flow and powers as :func:`_figures`, and
+    the revolution's delivered mass as a share of the swept volume at the suction density
+    (its volumetric efficiency)."""
     bal, f, rating = inp.shell_balance, inp.speed_hz, inp.gas.rating
     m_cycle, w_ind, _shaft, electric = _delivered_and_powers(inp, q)
     t_suc = _suction_temperature(rating)
     heat = bal.heat_w(electrical_power_w=electric, indicated_power_w=w_ind,
                       suction_temperature_k=t_suc)
     mdot = (m_cycle + q[K.Q_MLEAK]) * f
-    return t_suc + heat / max(mdot * rating.inlet_cp_j_kg_k, 1e-12)
+    share = m_cycle / (rating.suction_density_kg_m3 * inp.kinematics.swept_volume_m3)
+    return t_suc + heat / max(mdot * rating.inlet_cp_j_kg_k, 1e-12), share
 
 
 def _balance_step(inp: CycleInputs, arr: _Arrays, q):
     """``(inputs, arrays, settled)`` after one revolution: the inlet moved to the balance's
     target (arrays rebuilt for the new inlet state, the discharge back-state kept) unless
-    it is within the tolerance already."""
+    it is within the tolerance already.
+
+    A revolution that delivers less than :data:`rom.rating.NO_FLOW_SHARE` of its swept
+    volume has no balance (the heat would go into no gas: the target runs away to the cap):
+    the inlet is held where it is and counts as settled, so the cycle ends periodic and is
+    reported as a compressor that does not pump (reedsim.pipeline.status), not as a balance
+    that did not converge."""
     bal = inp.shell_balance
     t_in = inp.gas.rating.inlet_temperature_k
-    target = _balance_target(inp, q)
+    target, share = _balance_target(inp, q)
+    if share < NO_FLOW_SHARE:
+        logger.debug("shell heat balance: the revolution delivers %.3g of its swept volume "
+                     "(no flow); inlet held at %.2f K", share, t_in)
+        return inp, arr, True
     if abs(target - t_in) <= bal.tolerance_k:
         return inp, arr, True
     t_new = float(np.clip(target, _suction_temperature(inp.gas.rating),
-                          bal.shell_temperature_k + 200.0))
+                          _inlet_cap(bal)))
     inp = replace(inp, gas=with_inlet_temperature(inp.gas, t_new))
     back = arr.bnd[[K.B_RHOD, K.B_HD]].copy()
     arr = _arrays(inp)
     arr.bnd[[K.B_RHOD, K.B_HD]] = back
     return inp, arr, False
+
+
+def _inlet_cap(bal: ShellBalance) -> float:
+    """The hottest cylinder inlet the balance iteration may reach [K]."""
+    return bal.shell_temperature_k + 200.0
 
 
 def _suction_temperature(rating) -> float:
@@ -506,10 +524,17 @@ def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None,
         prev = now
     else:
         if balance is not None and not settled:
+            t_last = inputs.gas.rating.inlet_temperature_k
+            if t_last >= _inlet_cap(balance):
+                raise ConvergenceError(
+                    f"shell heat balance: the suction gas would be heated above "
+                    f"{_inlet_cap(balance):.1f} K (shell_temperature_k + 200 K) at the "
+                    f"cylinder inlet: the heat it takes up (loss_fraction, conductance_w_k) "
+                    f"is too large for the mass flow the compressor delivers")
             raise ConvergenceError(
                 f"shell heat balance: cylinder-inlet temperature not converged to "
                 f"{balance.tolerance_k} K in {inputs.solver.max_cycles} revolutions (last "
-                f"{inputs.gas.rating.inlet_temperature_k:.2f} K); raise solver.max_cycles")
+                f"{t_last:.2f} K); raise solver.max_cycles")
         raise ConvergenceError(
             f"no periodic steady state after {inputs.solver.max_cycles} revolutions "
             f"(last relative change {change:.2e} > periodic_tolerance {tol:.1e}); "

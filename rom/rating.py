@@ -93,6 +93,13 @@ def rating_convention(name: str, *, suction_temperature_k: float | None = None,
     return RatingConvention(name, float(ts), None if tl is None else float(tl))
 
 
+#: a revolution that delivers less than this share of its swept volume (at the suction
+#: density: its volumetric efficiency) does not pump. The shell balance has no solution there
+#: (the heat would go into no gas) and holds the inlet (rom.cycle); reedsim.pipeline.status
+#: calls such a cycle "not pumping" by the same share.
+NO_FLOW_SHARE = 1e-3
+
+
 @dataclass(frozen=True)
 class ShellBalance:
     """Suction-gas heating from a shell heat balance (module docstring)."""

@@ -15,10 +15,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from rom.rating import NO_FLOW_SHARE
+
 #: exit code of a run that finished but whose compressor does not pump
 EXIT_NOT_PUMPING = 3
-#: a compressor delivering less than this share of its swept volume does not pump
-MIN_VOLUMETRIC_EFFICIENCY = 1e-3
+
+#: a compressor delivering less than this share of its swept volume does not pump (the
+#: share at which the shell heat balance stops too: rom.rating.NO_FLOW_SHARE)
+MIN_VOLUMETRIC_EFFICIENCY = NO_FLOW_SHARE
 
 OK, NOT_PUMPING = "ok", "not_pumping"
 

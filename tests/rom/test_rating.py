@@ -142,3 +142,35 @@ def test_default_case_heats_its_suction_gas_by_the_shell_balance(default_balance
     assert default_result.eer_btu_per_wh == pytest.approx(r.eer_btu_per_wh, rel=1e-4)
     # the documented catalogue band of household LBP compressors (docs/rom.md): COP 1.5-1.9
     assert 1.5 < p.cop < 1.9
+
+
+def test_a_compressor_that_does_not_pump_holds_the_balance_and_ends_periodic():
+    """A 2 m suction reed never lets gas in (the not-pumping case of issue 17): the balance
+    has no solution (its target, T_suc + Q / (mdot cp), is 1805 K after the first revolution
+    and grows without bound), so the inlet is held at the balance's first guess (the
+    effectiveness value, 305.35 + 0.5 (340 - 305.35) K) and the cycle ends periodic, for
+    reedsim.pipeline.status to call not pumping, as it calls the fixed-effectiveness cycle.
+    Before, the inlet ran to the 540 K cap and the run ended in the balance's
+    ConvergenceError (exit 2, not 3)."""
+    from reedsim.pipeline.status import cycle_status
+
+    case = load(None).replace({"suction_valve.reed.free_length_m": 2.0})
+    r = simulate(build.cycle_inputs(case))
+    assert r.inputs.shell_balance is not None
+    assert r.performance.cylinder_inlet_temperature_k == pytest.approx(
+        305.35 + 0.5 * (340.0 - 305.35), abs=1e-9)
+    assert r.performance.volumetric_efficiency < 1e-3
+    assert cycle_status(r.summary()).status == "not_pumping"
+    fixed = simulate(build.cycle_inputs(case.replace({"suction_heating.model": "effectiveness"})))
+    assert cycle_status(fixed.summary()).status == "not_pumping"
+
+
+def test_a_balance_beyond_its_temperature_cap_says_so():
+    """A conductance of 50 W/K heats the default's 3.4e-4 kg/s of gas by some 3000 K: the
+    iteration stops at its cap (shell + 200 K) and the error names the cap and the keys."""
+    from rom.errors import ConvergenceError
+
+    case = load(None).replace({"suction_heating.conductance_w_k": 50.0,
+                               "solver.max_cycles": 12})
+    with pytest.raises(ConvergenceError, match=r"above 540\.0 K .*conductance_w_k"):
+        simulate(build.cycle_inputs(case))

@@ -285,12 +285,31 @@ def _fast_valve(v, frequency_hz=5000.0, stiffness_n_m=3.0, a_max=1e-3, x_full=1e
 @pytest.mark.slow
 def test_huge_light_valves_give_the_ideal_valve_cycle(default_inputs, default_result):
     """Valves of negligible mass and a huge A_ef reproduce the ideal (lossless,
-    instantaneous) valves: mass flow, indicated work and EER within 0.1 % (the issue's
-    bound; measured 6e-5, 5e-5, 1.1e-4: the residual valve pressure drop and lag)."""
-    ideal = simulate(replace(default_inputs, ideal_valves=True))
-    fast = simulate(replace(default_inputs, suction=_fast_valve(default_inputs.suction),
-                            discharge=_fast_valve(default_inputs.discharge)))
-    for key in ("mass_flow_kg_s", "indicated_power_w", "eer_btu_per_wh"):
-        assert fast.figures[key] == pytest.approx(ideal.figures[key], rel=1e-3), key
+    instantaneous) valves: mass flow, indicated work and EER within the issue's 0.1 %
+    (measured at the default case's inlet state, 322.5 K: -7.5e-5, -6.6e-5, -8.9e-6; the
+    residual valve pressure drop and lag; bounds 5e-4, 5e-4, 1e-4).
+
+    Both cycles run at relative_tolerance 1e-8, not the default 1e-6. The open fast valve
+    passes the flow with a pressure drop of about 1 Pa (2e-5 of the suction pressure, which
+    is what makes the valve ideal), and the 3e-9 kg reed is driven by that drop. At 1e-6 the
+    integrator's error on the cylinder pressure is not small against it: the reed chatters
+    on numerical noise (236-432 logged contacts per revolution, both valves; 12-14 at
+    1e-8), and at 322.5 K the chatter holds the suction reed open until 191 deg, 11 deg
+    past the flow reversal, while 0.8 % of the charge goes back out: -8.0e-3 in mass flow,
+    the miss of issue 14
+    (at 327.7 K the chatter happened to end at BDC: -6.3e-5). At 1e-7 the miss is 1.2e-4,
+    at 1e-8 -7.5e-5 at 322.5 K, -9.3e-5 at 327.7 K and -6.4e-5 at 320 K: no dependence on
+    the inlet state left. The default valves drop kilopascals and do not need
+    the tighter tolerance (tests/rom/test_convergence.py)."""
+    tight = replace(default_inputs,
+                    solver=replace(default_inputs.solver, relative_tolerance=1e-8))
+    ideal = simulate(replace(tight, ideal_valves=True))
+    fast = simulate(replace(tight, suction=_fast_valve(tight.suction),
+                            discharge=_fast_valve(tight.discharge)))
+    for key, rel in (("mass_flow_kg_s", 5e-4), ("indicated_power_w", 5e-4),
+                     ("eer_btu_per_wh", 1e-4)):
+        assert fast.figures[key] == pytest.approx(ideal.figures[key], rel=rel), key
+    # the fast suction reed closes at the flow reversal (measured 179.94 deg), not after it
+    assert abs(fast.suction.close_angle_deg - 180.0) < 1.0
     # the default valves are 9 % off the ideal EER: the limit is not met trivially
     assert default_result.eer_btu_per_wh < 0.95 * ideal.eer_btu_per_wh

@@ -159,7 +159,38 @@ def _cycle_to(value) -> dict:
         tree[name]["impacts"] = [_record_to(i) for i in getattr(value, name).impacts]
     tree["cycles_to_converge"] = value.cycles_to_converge
     tree["counters"] = _record_to(value.counters)
+    # the gas state the solve ended with (the shell balance moves the cylinder inlet): read
+    # back as it was, so a warm run needs no CoolProp to re-derive it
+    tree["inlet_gas"] = {"rating": _record_to(value.inputs.gas.rating),
+                         "params": value.inputs.gas.params}
     return tree
+
+
+#: the rating fields the shell balance moves with the cylinder inlet (rom.properties)
+_INLET_FIELDS = ("inlet_temperature_k", "inlet_density_kg_m3", "inlet_enthalpy_j_kg",
+                 "inlet_internal_energy_j_kg", "inlet_cv_j_kg_k", "inlet_kappa",
+                 "inlet_viscosity_pa_s", "inlet_conductivity_w_m_k", "inlet_cp_j_kg_k")
+
+
+def _inlet_gas_from(tree, inputs, t_in: float, where: str):
+    """The gas model a cycle ended with: the inputs' own, or (shell balance) the same model
+    at the stored cylinder inlet; anything else is not this entry's gas."""
+    from rom.properties import GasModel, RatingProperties
+
+    if not isinstance(tree, dict) or list(tree) != ["rating", "params"]:
+        raise p.PlainDataError(f"{where}: expected the fields ['rating', 'params']")
+    gas = inputs.gas
+    rating = _record_from(RatingProperties, tree["rating"], f"{where}.rating")
+    params = p.array(tree["params"], f"{where}.params", shape=gas.params.shape)
+    if rating == gas.rating and params.tobytes() == gas.params.tobytes():
+        return gas
+    moved = {f.name for f in dataclasses.fields(rating)
+             if getattr(rating, f.name) != getattr(gas.rating, f.name)}
+    if inputs.shell_balance is None or not moved <= set(_INLET_FIELDS) or \
+            rating.inlet_temperature_k != t_in:
+        raise p.PlainDataError(f"{where}: the stored gas state is not the inputs' "
+                               f"(fields {sorted(moved)} differ)")
+    return GasModel(gas.kind, gas.fluid, params, gas.tables, rating)
 
 
 def _cycle_from(tree, inputs):
@@ -170,7 +201,7 @@ def _cycle_from(tree, inputs):
     expected = {*_TRACES, "valve_states", "suction_modal_coordinates",
                 "discharge_modal_coordinates", "final_state", "final_flags", "impacts",
                 "performance", "suction", "discharge", "suction_events", "discharge_events",
-                "cycles_to_converge", "counters"}
+                "cycles_to_converge", "counters", "inlet_gas"}
     if not isinstance(tree, dict) or set(tree) != expected:
         raise p.PlainDataError(f"{w}: expected the fields {sorted(expected)}")
     n = inputs.solver.output_points
@@ -201,13 +232,12 @@ def _cycle_from(tree, inputs):
                            else p.number(counters[k], f"{w}.counters.{k}", finite=False))
                        for k in keys}
     t_in = out["counters"]["cylinder_inlet_temperature_k"]
-    if inputs.shell_balance is not None and t_in != inputs.gas.rating.inlet_temperature_k:
-        # the shell balance moved the cylinder inlet during the solve: a computed result
-        # carries the inputs it ended with, so the read-back one must too (the report's port
-        # Reynolds number reads the inlet gas's viscosity from them)
-        from rom.properties import with_inlet_temperature
-
-        inputs = dataclasses.replace(inputs, gas=with_inlet_temperature(inputs.gas, t_in))
+    # the shell balance moved the cylinder inlet during the solve: a computed result carries
+    # the inputs it ended with, so the read-back one must too (the report's port Reynolds
+    # number reads the inlet gas's viscosity from them)
+    gas = _inlet_gas_from(tree["inlet_gas"], inputs, t_in, f"{w}.inlet_gas")
+    if gas is not inputs.gas:
+        inputs = dataclasses.replace(inputs, gas=gas)
     return CycleResult(inputs=inputs, **out)
 
 

@@ -68,7 +68,7 @@ logger = logging.getLogger("reedsim.pipeline")
 ROUTES = ("computed", "analytic")
 PRIMARY_ROUTE = "computed"
 #: bumped when a stage's result format changes (invalidates that stage's cache entries)
-STAGE_FORMATS = {"geometry": 2, "mesh": 2, "modes": 2, "flow": 3, "cycle": 2,
+STAGE_FORMATS = {"geometry": 2, "mesh": 2, "modes": 2, "flow": 3, "cycle": 3,
                  "entitlement": 1}
 #: names of the stages, in order, as shown by the progress bar and the provenance
 STAGES = ("geometry", "mesh", "modes", "flow", "valves", "cycle", "entitlement", "report")

@@ -66,7 +66,10 @@ def test_cycle_and_entitlement_entries_read_back_exactly(solved, tmp_path):
     back = cache.load("cycle", "k", codecs.cycle_codec(inputs))
     back_ent = cache.load("entitlement", "e", codecs.ENTITLEMENT)
     assert back is not None and back_ent is not None and not cache.warnings
-    assert back.inputs is inputs
+    # the default case's shell balance moved the inlet during the solve: the read-back
+    # result carries the inlet it ended with (the next test), and the stage's valves
+    assert back.inputs.gas.rating == result.inputs.gas.rating != inputs.gas.rating
+    assert back.inputs.suction is inputs.suction and back.inputs.discharge is inputs.discharge
     for f in dataclasses.fields(result):
         if f.name != "inputs":
             _same(getattr(result, f.name), getattr(back, f.name), f.name)
@@ -110,7 +113,7 @@ def _tampered(tree, change):
 
 @pytest.mark.parametrize("what", ["short trace", "float states", "extra field",
                                   "modal columns", "string figure", "missing counter",
-                                  "impact kind"])
+                                  "impact kind", "other gas", "inlet off its counter"])
 def test_tampered_cycle_entries_are_misses(solved, tmp_path, what):
     inputs, result, _ent = solved
     codec = codecs.cycle_codec(inputs)
@@ -127,6 +130,11 @@ def test_tampered_cycle_entries_are_misses(solved, tmp_path, what):
             k: v for k, v in t["counters"].items() if k != "steps"}),
         "impact kind": lambda t: t.update(suction={**t["suction"], "impacts": [
             {"crank_angle_deg": 1.0, "kind": 2, "velocity_m_s": 0.1, "stress_pa": None}]}),
+        # the stored gas state: only the balance's inlet fields may differ from the inputs'
+        "other gas": lambda t: t.update(inlet_gas={**t["inlet_gas"], "rating": {
+            **t["inlet_gas"]["rating"], "suction_pressure_pa": 1.0}}),
+        "inlet off its counter": lambda t: t.update(inlet_gas={**t["inlet_gas"], "rating": {
+            **t["inlet_gas"]["rating"], "inlet_temperature_k": 330.0}}),
     }
     bad = _tampered(tree, changes[what])
     with pytest.raises(plain.PlainDataError):

@@ -89,15 +89,19 @@ def test_no_cache_computes_the_same_numbers(tmp_path):
 
 
 def test_warm_cycle_imports_no_numba(tmp_path):
-    """The point of the cache for this command: a warm start does not load the kernels."""
+    """The point of the cache for this command: a warm start does not load the kernels, nor
+    CoolProp (the default case's shell balance ends at another inlet than the case's first
+    guess: the entry stores that gas state, where re-deriving it cost a CoolProp import,
+    3.7 s CPU a warm run instead of 0.6 s)."""
     cache = tmp_path / "c"
     assert _cycle(cache, "--json")[0] == 0
     probe = ("import sys\nfrom reedsim.cli import main\n"
              f"code = main(['cycle', '--json', '--cache', {str(cache)!r}])\n"
-             "sys.stderr.write('NUMBA %s CODE %d' % ('numba' in sys.modules, code))\n")
+             "sys.stderr.write('NUMBA %s COOLPROP %s CODE %d' % ('numba' in sys.modules, "
+             "'CoolProp' in sys.modules, code))\n")
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                           timeout=300, check=False)
-    assert "NUMBA False CODE 0" in proc.stderr, proc.stderr[-2000:]
+    assert "NUMBA False COOLPROP False CODE 0" in proc.stderr, proc.stderr[-2000:]
 
 
 SOFT = "thickness_m = 0.00012"

@@ -722,8 +722,20 @@ def logged_event_angles(events, k, theta_deg, lift, held=None, closed_fraction=1
     and its fine trace (7200 points): the closing is the seat arrival nearest to the sampled
     rule's closing; the opening is where the lift, after the seat release nearest to the
     sampled opening, first exceeds 0.1 % of the peak, linearly interpolated on the fine
-    trace (0.05 deg apart)."""
-    open_s, close_s = event_angles(theta_deg, lift, held)
+    trace (0.05 deg apart).
+
+    Every logged seat arrival marks its nearest fine sample as closed before the sampled
+    rule runs: a reed that bounces off the seat touches it for no sample at all (at 3.4 m/s
+    it is 9 um off the seat 0.05 deg later), so without the mark the rule's "first seat
+    arrival after the last prominent peak" skipped a bounce and took the next arrival (the
+    plenum case's discharge reed: its arrival at 7.26 deg, then a hop of 3.4 % of the peak
+    lift, below the 5 % prominence, and the next arrival at 9.34 deg)."""
+    theta = np.asarray(theta_deg, float)
+    marked = np.zeros(theta.size, bool) if held is None else np.array(held, bool)
+    for a, kk, what, _v in events:
+        if kk == k and what in ("seat", "seat_rest"):
+            marked[int(np.argmin(np.abs((theta - a + 180.0) % 360.0 - 180.0)))] = True
+    open_s, close_s = event_angles(theta, lift, marked)
 
     def nearest(angle, kinds):
         cands = [a for a, kk, what, _v in events if kk == k and what in kinds]

@@ -122,7 +122,10 @@ SUCTION_HEATING = [
        "first guess of 'shell_balance')", 0.5, check="fraction"),
     _s("model", "'effectiveness' (fixed effectiveness) or 'shell_balance' (the gas takes "
        "up loss_fraction of the motor and friction losses plus conductance_w_k (T_shell - "
-       "T_suc): mdot cp (T_in - T_suc) = that heat, see docs/calibration.md)",
+       "T_suc): mdot cp (T_in - T_suc) = that heat, see docs/calibration.md; a revolution "
+       "that delivers < 1e-3 of its swept volume keeps the inlet: not pumping). The default "
+       "case (`reedsim case show`) runs 'shell_balance' with the Secop XV72KX fit: "
+       "loss_fraction 0.2, conductance_w_k 0.205, shell_temperature_k 340 (inlet 322.5 K)",
        "effectiveness", ("effectiveness", "shell_balance")),
     _f("loss_fraction", "fraction of motor and friction losses heating the suction gas "
        "(model 'shell_balance')", 0.3, check="fraction"),

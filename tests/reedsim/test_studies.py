@@ -155,10 +155,12 @@ def test_sweep_numbers_do_not_depend_on_workers_or_order(case, tmp_path):
 
 
 def test_failing_point_is_recorded_and_the_study_goes_on(case, tmp_path):
-    # one revolution can never show a periodic steady state: that point fails
+    # one revolution can never show a periodic steady state: that point fails (with the
+    # default case's shell heat balance the inlet temperature is the first to say so)
     table = run_sweep(Study(case, tmp_path), [parse_sweep("solver.max_cycles=1,40")])
     bad, good = table.outcomes
-    assert bad.status == "error" and "periodic steady state" in bad.error
+    assert bad.status == "error" and bad.error.startswith("ConvergenceError")
+    assert "periodic steady state" in bad.error or "not converged" in bad.error
     assert good.status == "ok" and good.row["eer_btu_per_wh"] > 0
     records = [json.loads(p.read_text()) for p in (tmp_path / "points").glob("*.json")]
     assert sorted(r["status"] for r in records) == ["error", "ok"]

@@ -467,7 +467,8 @@ class ReferenceCycle:
         while t < t_end * (1 - 1e-14):
             t_stop = next(s for s in stops if s > t * (1 + 1e-14) + 1e-300)
             evs, tags = self._events(modes)
-            t1, y, j, steps = self._segment(t, t_stop, y, modes, evs)
+            t1, y, j, steps = self._segment(t, t_stop, y, modes, evs,
+                                            leaving=[self._leaving(y, kk, w) for kk, w in tags])
             segs.extend((ta, tb, d, modes) for ta, tb, d in steps)
             if j is not None:
                 kk, what = tags[j]
@@ -475,7 +476,15 @@ class ReferenceCycle:
             t = t1
         return y, modes, segs, log
 
-    def _segment(self, t0, t1, y0, modes, evs):
+    def _leaving(self, y, kk, what) -> bool:
+        """Is free valve kk moving off the contact of its event ``what`` (just bounced)?"""
+        if what not in ("seat", "stop"):
+            return False
+        vl, o = self.valves[kk], self.o[kk]
+        v = float(vl.phi @ y[o + vl.n:o + 2 * vl.n])
+        return v > 0 if what == "seat" else v < 0
+
+    def _segment(self, t0, t1, y0, modes, evs, leaving=None):
         """Step the LSODA solver (scipy's OdeSolver, as solve_ivp would) from t0 to t1,
         watching the event functions g (fire when g goes from > 0 to <= 0) on the accepted
         step ends and locating the first crossing by Brent's method on the step's dense
@@ -484,6 +493,15 @@ class ReferenceCycle:
         solver = cls(lambda tt, yy: self.rhs(tt, yy, modes), t0, y0, t1, rtol=self.rtol,
                      atol=self.rtol * self.scale, max_step=self.max_step)
         g_old = [ev(t0, y0) for ev in evs]
+        # a reed that has just bounced starts on its contact (g = 0, or a rounding below
+        # it) moving off it: its next arrival is a crossing from 0 to below 0, which may
+        # come within the first step (a rebound slower than a few mm/s under the closing
+        # pressure); without this the arrival was missed and the reed fell through the seat
+        # (x = -7 cm at TDC in the two-mode case at 322.5 K). A released reed (at rest on
+        # the contact) keeps the plain rule.
+        rebound = [bool(c) and g <= 0 for c, g in zip(leaving or [False] * len(evs), g_old,
+                                                        strict=True)]
+        g_old = [0.0 if r else g for r, g in zip(rebound, g_old, strict=True)]
         steps = []
         while solver.status == "running":
             solver.step()
@@ -494,12 +512,16 @@ class ReferenceCycle:
             g_new = [ev(tb, yb) for ev in evs]
             hits = []
             for j, ev in enumerate(evs):
-                if g_old[j] > 0 and g_new[j] <= 0:
+                if (g_old[j] > 0 and g_new[j] <= 0) or (g_old[j] == 0 and g_new[j] < 0):
                     def gj(tt, ev=ev, tb=tb, yb=yb, dense=dense):
                         return ev(tt, yb if tt >= tb else dense(tt))
-                    te = tb
-                    if gj(ta) > 0:  # bracketed on the dense output
-                        te = brentq(gj, ta, tb, xtol=1e-15 * self.period, rtol=1e-15)
+                    te, lo = tb, ta
+                    if g_old[j] == 0:   # the hop after a bounce: its top on the dense output
+                        inner = [tt for tt in np.linspace(ta, tb, 65)[1:-1] if gj(tt) > 0]
+                        lo = inner[-1] if inner else ta
+                        te = tb if inner else ta   # too short to see: at once (as rom does)
+                    if gj(lo) > 0:  # bracketed on the dense output
+                        te = brentq(gj, lo, tb, xtol=1e-15 * self.period, rtol=1e-15)
                         if gj(te) > 0:  # take the side past the crossing
                             te = min(tb, te + 1e-15 * self.period)
                     hits.append((te, j))

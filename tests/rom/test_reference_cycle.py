@@ -24,18 +24,19 @@ from tests.rom.reference_cycle import ReferenceCycle, logged_event_angles
 pytestmark = pytest.mark.slow
 
 ISSUE_RTOL = 3e-3
-#: measured |production / reference - 1| (mass flow, work, EER) per case, and the bound used:
-#: default 2.3e-5 / 3.7e-5 / 1.4e-5; ideal valves 1.7e-6 / 8e-6 / 9.6e-6; plate + potential
-#: 1.5e-5 / 2.4e-5 / 9e-6; two-mode suction reed 1.2e-5 / 9e-6 / 2.7e-6; discharge plenum (0.5 V_s)
-#: 6.6e-4 / 4.5e-5 / 6.2e-4 at the default periodic tolerance 1e-4 (the plenum's slow
-#: thermal transient, docs/rom.md "Assumptions and limits"; 5e-6 / 8e-6 converged to 1e-6),
-#: where the bound is the issue's
+#: measured |production / reference - 1| (mass flow, work, EER) per case at the default
+#: case's state (the shell balance's converged inlet, 322.5 K), and the bound used: default
+#: 6e-5 / 5.4e-5 / 6.6e-6; ideal valves 4e-6 / 5e-6 / 8.9e-6; plate + potential 2.4e-5 /
+#: 2.7e-5 / 3.6e-6; two-mode suction reed 3.6e-5 / 4e-5 / 3.6e-6; discharge plenum (0.5 V_s)
+#: 2.3e-4 / 3.3e-5 / 2.7e-4 at the default periodic tolerance 1e-4 (the plenum's slow
+#: thermal transient, docs/rom.md "Assumptions and limits"; at 327.7 K 6.6e-4 / 4.5e-5 /
+#: 6.2e-4, 5e-6 / 8e-6 converged to 1e-6), where the bound is the issue's
 FIGURE_RTOL = {"default": 2e-4, "ideal": 1e-4, "plate": 2e-4, "twomode": 2e-4,
                "plenum": ISSUE_RTOL}
-#: lift up to the first impact, max |difference| / peak: measured 6e-5 .. 4.9e-4
+#: lift up to the first impact, max |difference| / peak: measured 7.8e-5 .. 5.1e-4
 LIFT_TOL = 5e-3
 #: opening / closing angles, the production's located events (rom.events.logged_counts)
-#: against the reference's (LSODA event search, rtol 1e-9): measured <= 4.4e-3 deg (default
+#: against the reference's (LSODA event search, rtol 1e-9): measured <= 4.7e-3 deg (default
 #: suction opening; the production integrates at rtol 1e-6), bound 0.05 deg; the issue's bound
 #: is 1 deg (the sampled angles of before issue 15 were within 0.2 deg)
 ANGLE_TOL_DEG = 1.0
@@ -142,7 +143,7 @@ def test_opening_and_closing_angles(pair, k, valve):
 
 
 def test_pressure_traces(pair):
-    """The cylinder pressure at every sample within 1e-3 of p_d (measured <= 2e-4, at the
+    """The cylinder pressure at every sample within 1e-3 of p_d (measured <= 2.7e-4, at the
     valve openings and impacts, where p changes fastest)."""
     _name, inputs, prod, ref = pair
     err = np.max(np.abs(prod.pressure_pa - ref.pressure_pa)) / inputs.discharge_pressure_pa

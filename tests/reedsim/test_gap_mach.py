@@ -105,7 +105,11 @@ def test_flow_command_prints_mach(capsys):
     mach = data["gap_mach_number"]
     assert mach[0] is None and data["choked"] == [False, True, False]
     assert 0.1 < mach[2] < GAP_MACH_LIMIT and data["warnings"] == []
-    assert data["operating_gas"]["kappa"] == pytest.approx(1.103, abs=1e-3)
+    # cp / cv of R600a at (p_sat(327.55 K), s(p_sat(249.85 K), 322.675 K)): the discharge gas
+    # after isentropic compression from the default's first-guess balanced inlet, 1.1061 from
+    # CoolProp 8.1 HEOS evaluated by hand (1.1032 at the former fixed 327.675 K inlet, so the
+    # tolerance tells the two apart); 3e-4 covers CoolProp version drift
+    assert data["operating_gas"]["kappa"] == pytest.approx(1.1061, abs=3e-4)
     assert np.isfinite(mach[2])
 
 

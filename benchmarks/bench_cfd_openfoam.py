@@ -50,7 +50,7 @@ def _table():
     import tempfile
 
     from cfd.errors import FlowConvergenceError
-    from cfd.openfoam import openfoam_version
+    from cfd.openfoam import cache_version
     from reedsim.case.settings import FlowSettings
     from reedsim.pipeline import codecs
     from reedsim.pipeline.cache import StageCache
@@ -61,7 +61,7 @@ def _table():
                             reed_width_m=W, seat_land_width_m=S, stop_lift_m=None,
                             lift_count=10, reynolds_number=RE, inlet=INLET,
                             turbulence="kOmegaSST", mesh_level=1,
-                            solver_version=openfoam_version())
+                            solver_version=cache_version())
     with tempfile.TemporaryDirectory(prefix="bench-openfoam-cache-") as folder:
         ctx = Context(cache=StageCache(folder))
 

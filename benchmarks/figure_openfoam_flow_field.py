@@ -49,8 +49,7 @@ def read_vectors(path: Path, n: int) -> np.ndarray:
 
 
 def solve_and_read(lift_ratio: float, work: Path) -> dict:
-    from cfd.openfoam import mesh_zones, reference_length_m, solve
-    from cfd.openfoam_mesh import mesh_section
+    from cfd.openfoam import build_mesh, reference_length_m, solve
     from geometry.sections import flow_section
 
     section = flow_section("axisymmetric", lift_m=lift_ratio * D, port_diameter_m=D,
@@ -59,9 +58,7 @@ def solve_and_read(lift_ratio: float, work: Path) -> dict:
                    work_dir=work)
     case = Path(result.info["case_dir"])
     scale = reference_length_m(section)
-    background, zones = mesh_zones(section, scale, result.info["mesh_level"])
-    mesh = mesh_section(np.asarray(section.vertices_m) / scale, section.edge_tags,
-                        kind=section.kind, background=background, zones=zones)
+    mesh = build_mesh(section, scale, result.info["mesh_level"])
     last = max((p for p in case.iterdir() if p.is_dir() and p.name.isdigit()),
                key=lambda p: int(p.name))
     u = read_vectors(last / "U", mesh.n_cells)

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from cfd.errors import FlowConvergenceError, FlowError
+from cfd.openfoam_blocks import block_mesh, is_rectilinear
 from cfd.openfoam_case import (
     P0,
     RANS_FIELDS,
@@ -48,7 +49,7 @@ from cfd.openfoam_case import (
     stop_now,
     write_case,
 )
-from cfd.openfoam_mesh import SizeZone, mesh_section, write_polymesh
+from cfd.openfoam_mesh import SizeZone, check_axis, extrude, mesh_section, write_polymesh
 from cfd.registry import SectionFlow, port_area_3d, register_backend
 
 logger = logging.getLogger(__name__)
@@ -58,8 +59,14 @@ TURBULENCE_MODELS = (*RANS_FIELDS, "laminar")
 INLETS = ("developed", "plenum")
 MESH_LEVELS = (0, 1, 2, 3)
 DEFAULT_MESH_LEVEL = 1
-#: refinement ratio between consecutive mesh levels (every size divided by it)
-LEVEL_RATIO = 1.5
+#: refinement ratio between consecutive mesh levels of the structured block meshes (every
+#: cell size, the first cell at the walls included, halves per level; nested)
+LEVEL_RATIO = 2.0
+#: refinement ratio of the gmsh fallback (sections with an entrance chamfer)
+GMSH_LEVEL_RATIO = 1.5
+#: mesh generation, in the flow stage's cache key (``cache_version``): "blocks-1" = the
+#: structured nested block meshes of cfd.openfoam_blocks (session 5; before: gmsh quads)
+MESH_VERSION = "blocks-1"
 DEFAULT_REYNOLDS_NUMBER = 4.0e4
 #: shortest port passage of a developed inlet [port diameters]
 MIN_PASSAGE = 2.0
@@ -145,6 +152,12 @@ def openfoam_version() -> str:
     return find_openfoam().version
 
 
+def cache_version() -> str:
+    """OpenFOAM's version and the mesh generation (``MESH_VERSION``), for the flow stage's
+    cache key: a new mesh family changes every openfoam key."""
+    return f"{openfoam_version()} mesh {MESH_VERSION}"
+
+
 def _version(project_dir: str) -> str:
     text = ""
     bashrc = Path(project_dir, "etc", "bashrc")
@@ -228,7 +241,7 @@ MESH_SIZES = MeshSizes()
 def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone, ...]]:
     """Background size and refinement zones (units of d) at mesh ``level``."""
     m = MESH_SIZES
-    f = LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
+    f = GMSH_LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
     h = section.lift_m / scale
     gap = min(h / m.gap_cells, m.gap_max)
     tags = section.edge_tags
@@ -246,6 +259,20 @@ def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone
     if near:
         zones.append(SizeZone(size=gap * f, radius=1.2 * h, edges=near, growth=0.15 * f))
     return m.background * f, tuple(zones)
+
+
+def build_mesh(section, scale: float, level: int):
+    """The polyMesh of ``section`` (lengths divided by ``scale``) at mesh ``level``: the
+    structured nested block mesh (:mod:`cfd.openfoam_blocks`) for rectilinear sections (every
+    section without an entrance chamfer), else gmsh's unstructured quads (``mesh_zones``)."""
+    v = np.asarray(section.vertices_m) / scale
+    if is_rectilinear(v):
+        check_axis(v, section.edge_tags, kind=section.kind, name=section.name)
+        m2 = block_mesh(v, section.edge_tags, section.sharp_corners, level=level)
+        return extrude(m2.nodes, m2.cells, m2.edge_lines, kind=section.kind)
+    background, zones = mesh_zones(section, scale, level)
+    return mesh_section(v, section.edge_tags, kind=section.kind, background=background,
+                        zones=zones, name=section.name)
 
 
 def inlet_profile(face_x: np.ndarray, half_width: float, *, kind: str, laminar: bool):
@@ -293,10 +320,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     install = find_openfoam()
     scale = reference_length_m(section)
     started = time.perf_counter()
-    background, zones = mesh_zones(section, scale, mesh_level)
-    mesh = mesh_section(np.asarray(section.vertices_m) / scale, section.edge_tags,
-                        kind=section.kind, background=background, zones=zones,
-                        name=section.name)
+    mesh = build_mesh(section, scale, mesh_level)
     laminar = turbulence == "laminar"
     profile = None
     if inlet == "developed":

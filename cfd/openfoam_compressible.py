@@ -3,7 +3,7 @@ item 4): how much the incompressible A_ef and A_fe change at the operating press
 
 The flow tables are incompressible. This module solves one section with OpenFOAM's
 ``rhoSimpleFoam`` (steady, compressible, k-omega SST) on the mesh of the incompressible
-backend (:func:`cfd.openfoam.mesh_zones`, :func:`cfd.openfoam_mesh.mesh_section`, scaled to
+backend (:func:`cfd.openfoam.build_mesh`, scaled to
 metres), with the same patches and turbulence set-up, in SI units:
 
 * **gas**: Peng-Robinson equation of state (``PengRobinsonGas``, critical temperature,
@@ -47,15 +47,15 @@ from cfd.openfoam import (
     STEADY_WINDOW,
     ResidualMonitor,
     _run,
+    build_mesh,
     find_openfoam,
-    mesh_zones,
     read_internal_scalar,
     read_patch_scalar,
     read_y_plus,
     reference_length_m,
 )
 from cfd.openfoam_case import MIXING_LENGTH, TURBULENT_INTENSITY, ambient_turbulence
-from cfd.openfoam_mesh import WALL_TAGS, foam_header, mesh_section, write_polymesh
+from cfd.openfoam_mesh import WALL_TAGS, foam_header, write_polymesh
 
 EQUATIONS_OF_STATE = ("PengRobinsonGas", "perfectGas")
 #: residual ceilings: the incompressible ones plus the enthalpy
@@ -130,10 +130,7 @@ def solve_compressible(section, gas: CompressibleGas, *, pressure_ratio: float,
         raise FlowError(f"{where}: rhoSimpleFoam is not on PATH (OpenFOAM {install.version})")
     started = time.perf_counter()
     d = reference_length_m(section)
-    background, zones = mesh_zones(section, d, mesh_level)
-    mesh = mesh_section(np.asarray(section.vertices_m) / d, section.edge_tags,
-                        kind=section.kind, background=background, zones=zones,
-                        name=section.name)
+    mesh = build_mesh(section, d, mesh_level)
     mesh = replace(mesh, points=np.asarray(mesh.points) * d)  # metres
     p0, p_out = gas.stagnation_pressure_pa, pressure_ratio * gas.stagnation_pressure_pa
     case = Path(tempfile.mkdtemp(prefix=f"reedsim-rhosimple-h{section.lift_m:.4g}-",

@@ -87,16 +87,23 @@ def mesh_section(vertices, edge_tags, *, kind: str, background: float,
     """Mesh the polygon in 2D with gmsh and extrude it into an OpenFOAM mesh."""
     v = np.asarray(vertices, dtype=float)
     tags = list(edge_tags)
-    if kind == "axisymmetric":
-        scale = float(np.ptp(v, axis=0).max())
-        on_axis = np.abs(v[:, 0]) <= 1e-12 * scale
-        v[on_axis, 0] = 0.0
-        for i, tag in enumerate(tags):
-            if tag == "symmetry" and not (on_axis[i] and on_axis[(i + 1) % len(v)]):
-                raise FlowError(f"{name}: symmetry edge {i} is not on the axis r = 0; the "
-                                "openfoam backend treats axisymmetric symmetry edges as the axis")
+    check_axis(v, tags, kind=kind, name=name)
     nodes, cells, edge_lines = _gmsh_quads(v, tags, background, zones)
     return extrude(nodes, cells, edge_lines, kind=kind)
+
+
+def check_axis(v: np.ndarray, tags, *, kind: str, name: str) -> None:
+    """Axisymmetric sections: snap vertices within round-off of r = 0 onto the axis (in
+    place) and refuse a symmetry edge off the axis."""
+    if kind != "axisymmetric":
+        return
+    scale = float(np.ptp(v, axis=0).max())
+    on_axis = np.abs(v[:, 0]) <= 1e-12 * scale
+    v[on_axis, 0] = 0.0
+    for i, tag in enumerate(tags):
+        if tag == "symmetry" and not (on_axis[i] and on_axis[(i + 1) % len(v)]):
+            raise FlowError(f"{name}: symmetry edge {i} is not on the axis r = 0; the "
+                            "openfoam backend treats axisymmetric symmetry edges as the axis")
 
 
 def _gmsh_quads(v, tags, background, zones):

@@ -407,13 +407,14 @@ def with_flow_backend(case: Case, backend: str) -> Case:
 
 
 def _openfoam_version() -> str:
-    """OpenFOAM's version for the flow cache key ("not installed" when missing: the solve
-    then fails with the install hint, and nothing is cached under that key)."""
+    """OpenFOAM's version and mesh generation for the flow cache key ("not installed" when
+    missing: the solve then fails with the install hint, and nothing is cached under that
+    key)."""
     from cfd.errors import FlowError
-    from cfd.openfoam import openfoam_version
+    from cfd.openfoam import cache_version
 
     try:
-        return openfoam_version()
+        return cache_version()
     except FlowError:
         return "not installed"
 

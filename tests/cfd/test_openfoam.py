@@ -149,15 +149,11 @@ def test_residual_monitor_tolerance_per_integral():
 def test_every_rans_model_writes_its_fields(tmp_path, model):
     """The RANS variants of issue 11 item 1 (docs/cfd.md, "Why the orifice Cd is low"): each
     case names its model and writes, schemes and solves exactly its transported fields."""
-    from cfd.openfoam import mesh_zones, reference_length_m
+    from cfd.openfoam import build_mesh, reference_length_m
     from cfd.openfoam_case import RANS_FIELDS, CaseSettings, write_case
-    from cfd.openfoam_mesh import mesh_section
 
     sec = plenum_orifice(port_diameter_m=D, plate_thickness_m=0.1 * D)
-    scale = reference_length_m(sec)
-    background, zones = mesh_zones(sec, scale, 0)
-    mesh = mesh_section(np.asarray(sec.vertices_m) / scale, sec.edge_tags, kind=sec.kind,
-                        background=background, zones=zones)
+    mesh = build_mesh(sec, reference_length_m(sec), 0)
     write_case(tmp_path, mesh, CaseSettings(inlet="plenum", turbulence=model, viscosity=2e-5,
                                             max_iterations=10, residual_targets={}))
     fields = RANS_FIELDS[model]

@@ -83,3 +83,16 @@ def test_solve_flow_passes_the_keys_and_keeps_one_section_fallback(monkeypatch):
         stages.solve_flow(_settings("potential"))  # planar-only backend, axisymmetric case
     assert seen["section"] == "axisymmetric" and seen["section_options"] is None
     assert "turbulence" not in seen and "mesh_level" not in seen
+
+
+def test_a_new_openfoam_mesh_generation_changes_the_flow_cache_key(monkeypatch):
+    """The cache key holds the mesh generation (cfd.openfoam.MESH_VERSION) with the OpenFOAM
+    version: tables solved on the gmsh meshes of before are not read back for the structured
+    block meshes (session 5, issue 11)."""
+    import cfd.openfoam as of
+
+    monkeypatch.setattr(of, "openfoam_version", lambda: "v1912")
+    s = _settings("openfoam")
+    assert s.solver_version == f"v1912 mesh {of.MESH_VERSION}"
+    monkeypatch.setattr(of, "MESH_VERSION", "other")
+    assert flow_key(_settings("openfoam")) != flow_key(s)

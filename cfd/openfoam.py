@@ -99,6 +99,12 @@ DEFAULT_MAX_ITERATIONS = 2000
 #: FlowConvergenceError. Measured limit cycles: docs/cfd.md, "Limits (openfoam)".
 AVERAGE_WINDOW = 500
 AVERAGE_TOLERANCE = {"inlet": 0.02, "reed": 0.04}
+#: a run that has not settled by this iteration is stopped early and averaged when its last
+#: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
+#: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no
+#: drift): the mean is then as good as after max_iterations, at half the cost (session 5;
+#: before, such lifts always ran max_iterations)
+AVERAGE_AFTER = 1000
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
 _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912",
@@ -340,7 +346,8 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
                                      dir=parent))
         write_polymesh(mesh, case)
         write_case(case, mesh, settings)
-        log, record = _run(install, case, section, settings)
+        log, record = _run(install, case, section, settings, monitor=ResidualMonitor(
+            settings.residual_targets, average_after=AVERAGE_AFTER))
         attempts.append((settings, case, record))
         if record["converged"] or _settled_or_averaged(attempts[-1:]) is not None:
             break  # settled, or a bounded limit cycle: averaged, no further attempt
@@ -379,7 +386,8 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
             "relaxation": settings.relaxation or {"U": 0.8}, "attempts": attempt,
             "settled": record["converged"],
             "averaged": None if record["converged"] else {
-                "window_iterations": AVERAGE_WINDOW, "spread": record["average_spread"]},
+                "window_iterations": AVERAGE_WINDOW, "spread": record["average_spread"],
+                "stopped_early_at": record["averaged_at"]},
             "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
             "(y+ switching)", **result["info"],
             "table_note": f"openfoam: OpenFOAM {install.version} simpleFoam, turbulence "
@@ -485,9 +493,11 @@ class ResidualMonitor:
     """Reads a simpleFoam log incrementally and decides convergence (see RESIDUAL_TARGETS)."""
 
     def __init__(self, targets: dict, *, window: int = STEADY_WINDOW,
-                 tolerance: float | dict = STEADY_TOLERANCE):
+                 tolerance: float | dict = STEADY_TOLERANCE, average_after: int | None = None):
         self.targets = dict(targets)
         self.window, self.tolerance = window, tolerance
+        self.average_after = average_after
+        self.averaged_at: int | None = None
         self.buffer = ""
         self.current: dict = {}
         self.last: dict = {}
@@ -523,7 +533,7 @@ class ResidualMonitor:
             elif line.startswith("ExecutionTime"):
                 self.cpu_time_s = float(line.split()[2])
                 self._close()
-        return self.converged_at is not None
+        return self.converged_at is not None or self.averaged_at is not None
 
     def _close(self):
         if not self.current:
@@ -536,6 +546,25 @@ class ResidualMonitor:
                 and min((len(v) for v in self.integrals.values()), default=0) >= self.window
                 and all(s <= self._tolerance(name) for name, s in self.spread.items())):
             self.converged_at = self.iteration
+        if (self.converged_at is None and self.averaged_at is None and self.average_after
+                and self.iteration >= self.average_after and self._steady_mean()):
+            self.averaged_at = self.iteration
+
+    def _steady_mean(self) -> bool:
+        """A bounded limit cycle about a fixed mean over the last AVERAGE_WINDOW iterations
+        (see AVERAGE_AFTER)."""
+        for name, values in self.integrals.items():
+            window = np.asarray(values[-AVERAGE_WINDOW:], dtype=float)
+            if window.size < AVERAGE_WINDOW:
+                return False
+            half = window.size // 2
+            mean = abs(float(window.mean()))
+            drift = abs(float(window[:half].mean() - window[half:].mean()))
+            limit = AVERAGE_TOLERANCE.get(name, min(AVERAGE_TOLERANCE.values()))
+            if not (mean > 0.0 and _spread(window) <= limit
+                    and drift <= self._tolerance(name) * mean):
+                return False
+        return bool(self.integrals)
 
     def _tolerance(self, name: str) -> float:
         if isinstance(self.tolerance, dict):
@@ -561,6 +590,7 @@ class ResidualMonitor:
                 "average_spread": {k: float(f"{_spread(v):.3g}") for k, v in window.items()},
                 "last_value": {k: v[-1] for k, v in window.items()},
                 "residuals": self.last, "converged": self.converged_at is not None,
+                "averaged_at": self.averaged_at,
                 "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()},
                 "solver_cpu_time_s": self.cpu_time_s}
 

@@ -231,6 +231,32 @@ def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     assert small["average_mean"]["inlet"] == pytest.approx(-1.0, abs=8e-4)
 
 
+def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not():
+    """AVERAGE_AFTER (session 5): a run that has not settled by iteration 1000 stops there
+    when its last 500 iterations swing within AVERAGE_TOLERANCE about a fixed mean (the two
+    halves' means agree to the steady tolerance); a swing on a drift runs on."""
+    from cfd.openfoam import AVERAGE_AFTER, ResidualMonitor
+
+    def monitor(drift):
+        log = []
+        for n in range(1, 1301):
+            wobble = 0.008 * math.sin(n / 7.0) + drift * n
+            log += [f"Time = {n}",
+                    "smoothSolver:  Solving for Ux, Initial residual = 1e-3, Final residual = 1",
+                    "GAMG:  Solving for p, Initial residual = 1e-5, Final residual = 1e-7",
+                    f"    sum(inlet) of phi = {-1.0 - wobble!r}",
+                    "ExecutionTime = 1 s  ClockTime = 1 s"]
+        m = ResidualMonitor({"U": 1e-2, "p": 1e-4}, average_after=AVERAGE_AFTER)
+        stopped = m.feed("\n".join(log) + "\n")
+        return stopped, m.record()
+
+    stopped, record = monitor(0.0)
+    assert AVERAGE_AFTER == 1000
+    assert stopped and record["averaged_at"] == AVERAGE_AFTER and not record["converged"]
+    stopped, record = monitor(2e-5)  # 0.5 % drift between the halves of the window
+    assert not stopped and record["averaged_at"] is None
+
+
 # ------------------------------------------------------------------ OpenFOAM runs
 
 

@@ -94,11 +94,16 @@ DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 2000
 #: a lift that settles with no relaxation of the ladder (a SIMPLE limit cycle or a physically
 #: unsteady jet) is accepted as the mean over its last AVERAGE_WINDOW iterations when the inlet
-#: flux and the reed force stay within AVERAGE_TOLERANCE ((max - min) / mean) there: the mean
-#: is then known to +-half that spread (the spread is in the lift's info); wider swings raise
-#: FlowConvergenceError. Measured limit cycles: docs/cfd.md, "Limits (openfoam)".
+#: flux and the reed force stay within AVERAGE_TOLERANCE ((max - min) / mean) there AND the
+#: means of the two halves of the window agree to STEADY_TOLERANCE (a cycle about a fixed
+#: mean, no drift): the mean is then known to the steady tolerance, whatever the swing (the
+#: spread and the drift are in the lift's info); wider swings or a drifting mean raise
+#: FlowConvergenceError. Session 5: 4 % / 8 % (before 2 % / 4 %, without the drift check): on
+#: the structured meshes the default level-1 reed section at h = 0.1 d swings by 2.6 % (flux)
+#: and 6.8 % (force) with a drift of 3e-6 / 2e-4 between the halves. Measured limit cycles:
+#: docs/cfd.md, "Limits (openfoam)".
 AVERAGE_WINDOW = 500
-AVERAGE_TOLERANCE = {"inlet": 0.02, "reed": 0.04}
+AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.08}
 #: a run that has not settled by this iteration is stopped early and averaged when its last
 #: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
 #: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no
@@ -354,8 +359,8 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
         failures.append(
             f"relaxation {relaxation or 'U 0.8'}: {max_iterations} iterations, last initial "
             f"residuals {record['residuals']}, integral spread {record['integral_spread']}, "
-            f"spread over the last {AVERAGE_WINDOW} {record['average_spread']}, "
-            f"case kept in {case}")
+            f"spread over the last {AVERAGE_WINDOW} {record['average_spread']} (drift of the "
+            f"mean {record['average_drift']}), case kept in {case}")
         if attempt < len(ladder):
             logger.info("openfoam, lift %.6g m: not settled with relaxation %s, retrying with "
                         "%s", section.lift_m, relaxation, ladder[attempt])
@@ -387,6 +392,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
             "settled": record["converged"],
             "averaged": None if record["converged"] else {
                 "window_iterations": AVERAGE_WINDOW, "spread": record["average_spread"],
+                "drift": record["average_drift"],
                 "stopped_early_at": record["averaged_at"]},
             "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
             "(y+ switching)", **result["info"],
@@ -412,9 +418,12 @@ def _settled_or_averaged(attempts):
             return attempt
 
     def worst(record):
-        spread = record["average_spread"]
+        spread, drift = record["average_spread"], record.get("average_drift", {})
         if not spread or record["iterations_run"] < AVERAGE_WINDOW:
             return math.inf
+        if any(drift.get(k, math.inf) > STEADY_TOLERANCE.get(k, min(STEADY_TOLERANCE.values()))
+               for k in spread):
+            return math.inf  # the mean drifts: no value to average to
         return max(v / AVERAGE_TOLERANCE.get(k, min(AVERAGE_TOLERANCE.values()))
                    for k, v in spread.items())
 
@@ -557,12 +566,8 @@ class ResidualMonitor:
             window = np.asarray(values[-AVERAGE_WINDOW:], dtype=float)
             if window.size < AVERAGE_WINDOW:
                 return False
-            half = window.size // 2
-            mean = abs(float(window.mean()))
-            drift = abs(float(window[:half].mean() - window[half:].mean()))
             limit = AVERAGE_TOLERANCE.get(name, min(AVERAGE_TOLERANCE.values()))
-            if not (mean > 0.0 and _spread(window) <= limit
-                    and drift <= self._tolerance(name) * mean):
+            if not (_spread(window) <= limit and _drift(window) <= self._tolerance(name)):
                 return False
         return bool(self.integrals)
 
@@ -588,11 +593,22 @@ class ResidualMonitor:
                 "iterations_run": min((len(v) for v in self.integrals.values()), default=0),
                 "average_mean": {k: float(np.mean(v)) for k, v in window.items()},
                 "average_spread": {k: float(f"{_spread(v):.3g}") for k, v in window.items()},
+                "average_drift": {k: float(f"{_drift(v):.3g}") for k, v in window.items()},
                 "last_value": {k: v[-1] for k, v in window.items()},
                 "residuals": self.last, "converged": self.converged_at is not None,
                 "averaged_at": self.averaged_at,
                 "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()},
                 "solver_cpu_time_s": self.cpu_time_s}
+
+
+def _drift(values) -> float:
+    """|mean(first half) - mean(second half)| / |mean| (inf for an empty or zero window)."""
+    a = np.asarray(values, dtype=float)
+    mean = abs(float(a.mean())) if a.size >= 2 else 0.0
+    if mean == 0.0:
+        return float("inf")
+    half = a.size // 2
+    return abs(float(a[:half].mean() - a[half:].mean())) / mean
 
 
 def _spread(values) -> float:

@@ -209,17 +209,21 @@ def _cycling_record(flux_amplitude, force_amplitude, iterations=700):
 
 def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     """Rule for lifts that do not settle (docs/cfd.md, "Limits"): the mean over the last
-    AVERAGE_WINDOW iterations is taken when the flux swings by at most 2 % and the reed force
-    by 4 % ((max - min) / mean); the stored areas are the window means (a sine of amplitude
-    a about 1 averages to 1 within a / 10 over 500 iterations of period 44)."""
+    AVERAGE_WINDOW iterations is taken when the flux swings by at most 4 % and the reed force
+    by 8 % ((max - min) / mean) and the mean does not drift; the stored areas are the window
+    means (a sine of amplitude a about 1 averages to 1 within a / 10 over 500 iterations of
+    period 44)."""
     from cfd.openfoam import AVERAGE_TOLERANCE, _settled_or_averaged, _window_mean
 
-    assert AVERAGE_TOLERANCE == {"inlet": 0.02, "reed": 0.04}
-    small, wide = _cycling_record(0.008, 0.03), _cycling_record(0.02, 0.03)
+    assert AVERAGE_TOLERANCE == {"inlet": 0.04, "reed": 0.08}
+    small, wide = _cycling_record(0.016, 0.06), _cycling_record(0.04, 0.06)
     assert not small["converged"] and small["average_spread"]["inlet"] == pytest.approx(
-        0.016, rel=0.01)
+        0.032, rel=0.01)
+    assert small["average_drift"]["inlet"] < 2e-3
     assert _settled_or_averaged([(None, "a", wide), (None, "b", small)])[1] == "b"
     assert _settled_or_averaged([(None, "a", wide)]) is None
+    drifting = dict(small, average_drift={"inlet": 3e-3, "reed": 0.0})
+    assert _settled_or_averaged([(None, "c", drifting)]) is None
     result = {"a_ef": 1.0, "a_fe": 2.0, "info": {"cd_port": 1.0, "cf_port": 2.0}}
     mean = _window_mean(result, small)
     last = small["last_value"]
@@ -228,7 +232,7 @@ def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     assert mean["a_fe"] == pytest.approx(2.0 * small["average_mean"]["reed"] / last["reed"],
                                          rel=1e-12)
     assert mean["info"]["cd_port"] == pytest.approx(mean["a_ef"], rel=1e-12)
-    assert small["average_mean"]["inlet"] == pytest.approx(-1.0, abs=8e-4)
+    assert small["average_mean"]["inlet"] == pytest.approx(-1.0, abs=1.6e-3)
 
 
 def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not():

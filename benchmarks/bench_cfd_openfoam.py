@@ -8,7 +8,7 @@ k-omega SST, mesh level 1), Re 4e4 on the ideal velocity. The table goes through
 flow stage (reedsim.pipeline.stages.solve_flow under a StageCache in a temporary folder):
 cold, then warm.
 
-Run: python benchmarks/bench_cfd_openfoam.py [--quick | --table-only]
+Run: python benchmarks/bench_cfd_openfoam.py [--quick | --table-only] [--out FILE.json]
 (--quick: the single lift only; --table-only: the table only). Lifts that settle with no
 relaxation of the ladder are averaged over their last iterations (cfd.openfoam.AVERAGE_WINDOW):
 ``settled`` / ``averaged_spread`` per lift.
@@ -43,7 +43,9 @@ def _one_lift(lift_over_d=0.1):
             "met": dt <= TARGET_LIFT_S, "cells": res.info["cells"],
             "solver_cpu_s": res.info["solver_cpu_time_s"],
             "iterations": res.info["iterations"], "cd_port": res.effective_flow_area / a_port,
-            "cf": res.effective_force_area / a_port, "y_plus": res.info.get("y_plus")}
+            "cf": res.effective_force_area / a_port, "y_plus": res.info.get("y_plus"),
+            "settled": res.info["settled"], "averaged": res.info["averaged"],
+            "residuals": res.info["residuals"]}
 
 
 def _table():
@@ -94,8 +96,14 @@ def _table():
             "settled": [row["settled"] for row in table.info],
             "averaged_spread": [row["averaged"] and row["averaged"]["spread"]
                                 for row in table.info],
+            "drift": [row["averaged"] and row["averaged"].get("drift") for row in table.info],
+            "residuals": [row["residuals"] for row in table.info],
             "y_plus_reed_mean": [round(row["y_plus"]["reed"]["mean"], 2)
-                                 for row in table.info]}
+                                 for row in table.info],
+            "y_plus_reed_max": [round(row["y_plus"]["reed"]["max"], 2) for row in table.info],
+            "y_plus_seat_mean": [round(row["y_plus"].get("seat", {}).get("mean", 0.0), 2)
+                                 for row in table.info],
+            "cells": [row["cells"] for row in table.info]}
 
 
 def main(argv):
@@ -109,7 +117,12 @@ def main(argv):
     if "--quick" not in argv:
         out["table_cold"] = _table()
     out["load_average_end"] = os.getloadavg()
-    print(json.dumps(out, indent=2))
+    text = json.dumps(out, indent=2)
+    print(text)
+    if "--out" in argv:
+        from reedcore.atomic import write_text
+
+        write_text(argv[argv.index("--out") + 1], text + "\n")
 
 
 if __name__ == "__main__":

@@ -315,17 +315,13 @@ def _orifice_cd(thickness_over_d, reynolds_number=5.0e4):
 def test_thin_plate_orifice_from_a_plenum():
     """Sharp-edged thin plate (t = 0.1 d), Re 5e4 on the ideal velocity (port Re 3e4):
     Cd = 0.61 (Lichtarowicz et al. 1965, L/d -> 0; ISO 5167 Reader-Harris/Gallagher gives
-    0.600 for this beta = 1/8 and Re). Measured (docs/cfd.md): 0.5885, -3.5 % against 0.61.
-    Tolerance 0.025: the issue's 0.02 is missed by 0.0015 (RANS SST on the default mesh level;
-    level 2 gives 0.5898, 8 x the cells 0.5927); stated in docs/cfd.md, not hidden. The set-up
-    was checked (issue 11 item 1, docs/cfd.md): ambient pressure at the vena contracta within
-    6e-4 dp0 of the outlet's, upstream total pressure uniform, jet core Cv 0.998; the deficit
-    is the RANS jet's contraction. Session 4 (docs/cfd.md, "Turbulence-model variants"):
-    kOmegaSSTLM, realizableKE and SpalartAllmaras give 0.587-0.589 as well (only kEpsilon
-    reaches 0.63, without settling), so no physics-based set-up meets 0.02 and the widened
-    tolerance stays, with the measured miss."""
+    0.600 for this beta = 1/8 and Re), the issue's tolerance 0.02. Measured on the structured
+    nested meshes (session 5, docs/cfd.md): levels 0 / 1 / 2 = 0.5982 / 0.5976 / 0.5985
+    (oscillatory within 0.15 %, the size of the run's steadiness criterion 2e-3): the RANS
+    value is mesh-converged at 0.598, -2.0 % against 0.61 (miss 0.012, inside the band;
+    the gmsh meshes of before gave 0.5885-0.5927)."""
     require_openfoam()
-    assert _orifice_cd(0.1) == pytest.approx(0.61, abs=0.025)
+    assert _orifice_cd(0.1) == pytest.approx(0.61, abs=0.02)
 
 
 @pytest.mark.slow
@@ -345,23 +341,19 @@ def test_short_tube_l_over_d_2_from_a_plenum():
 
 @pytest.mark.slow
 @pytest.mark.openfoam
-@pytest.mark.parametrize("h_over_rp", [0.05, 0.2, pytest.param(0.4, marks=pytest.mark.xfail(
-    strict=True, reason="measured +2.61 % on A_ef at level 2 since the levels' growth slopes "
-    "scale with the ratio (session 4; +1.72 % on the old level-2 grading, +2.09 % on level 1): "
-    "the issue's 2 % is not met at the largest lift, docs/cfd.md"))])
+@pytest.mark.parametrize("h_over_rp", [0.05, 0.2, 0.4])
 def test_laminar_openfoam_agrees_with_navier_stokes(h_over_rp):
     """Laminar, developed inflow, axisymmetric, Re 100: openfoam (finite volume, 2nd order)
     against the in-house Taylor-Hood navier_stokes backend on the same section; the issue's
-    tolerances 2 % on A_ef and 5 % on A_fe. Mesh level 2: on the default level 1 the largest
-    lift differs by +2.1 % on A_ef (level 2: +1.7 %, converging toward navier_stokes); the
-    measured differences per lift and level are in docs/cfd.md."""
+    tolerances 2 % on A_ef and 5 % on A_fe. Default mesh level 1 of the structured meshes
+    (session 5): measured A_ef -0.91 / -0.03 / -0.79 %, A_fe -0.46 / -1.03 / -1.49 % at
+    h/Rp 0.05 / 0.2 / 0.4 (the gmsh level 2 missed 2 % at 0.4: +2.61 %), docs/cfd.md."""
     require_openfoam()
     from cfd.navier_stokes import solve_section
     from cfd.openfoam import solve
 
     sec = _reed(h_over_rp / 2.0)
-    ours = solve(sec, reynolds_number=100.0, turbulence="laminar", inlet="developed",
-                 mesh_level=2)
+    ours = solve(sec, reynolds_number=100.0, turbulence="laminar", inlet="developed")
     ref = solve_section(sec, reynolds_number=100.0)
     assert ours.effective_flow_area == pytest.approx(ref.effective_flow_area_m2, rel=0.02)
     assert ours.effective_force_area == pytest.approx(ref.effective_force_area_m2, rel=0.05)

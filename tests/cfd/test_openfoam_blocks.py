@@ -90,8 +90,9 @@ def test_chamfered_entrance_is_not_rectilinear():
 
 def test_default_level_cell_budget():
     """The default level stays inside the one-lift cost target (issue 11: <= 60 s on 2 cores;
-    about 10 us of solver CPU per cell and iteration, 500-900 iterations): the plenum reed
-    section at h = 0.1 d has 8132 cells on level 1 (measured), held to +-10 %."""
+    about 11 us of solver CPU per cell and iteration, at most AVERAGE_AFTER = 1000 iterations
+    for a lift that does not settle: 5024 cells x 1000 iterations = 54 s measured): the
+    plenum reed section at h = 0.1 d has 5024 cells on level 1, held to +-10 %."""
     _, m = _mesh(_reed(0.1), 1)
-    assert len(m.cells) == pytest.approx(8132, rel=0.1)
+    assert len(m.cells) == pytest.approx(5024, rel=0.1)
     assert math.isfinite(float(m.nodes.sum()))

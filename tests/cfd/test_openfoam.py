@@ -414,7 +414,8 @@ def test_plenum_reed_reynolds_independence():
 
 #: measured on the plenum-fed reed section, h = 0.1 d, port Re 2e4, SST, structured nested
 #: meshes (docs/cfd.md): levels 0 / 1 / 2 (1256 / 5024 / 20096 cells)
-MESH_MEASURED = "Cd_port 0.2593 / 0.2554 / L2CD, Cf 0.9666 / 0.9746 / L2CF"
+MESH_MEASURED = ("Cd_port 0.2593 / 0.2554 / 0.2561, Cf 0.9666 / 0.9746 / 0.9723: oscillatory, "
+                 "level 1 within 0.27 % (A_ef) and 0.24 % (A_fe) of level 2")
 
 
 @pytest.mark.slow

@@ -233,7 +233,7 @@ def check_options(section, *, reynolds_number, turbulence, inlet, mesh_level) ->
 @dataclass(frozen=True)
 class MeshSizes:
     """Cell sizes of mesh level 1 in port diameters; level n divides them (and the growth
-    slopes of the zones) by 1.5^(n-1)."""
+    slopes of the zones) by 1.5^(n-1) (the gmsh fallback, ``GMSH_LEVEL_RATIO``)."""
 
     background: float = 0.25  # far field of the plenums
     wall: float = 0.04  # along walls
@@ -314,7 +314,8 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
         turbulence: ``"kOmegaSST"`` or ``"laminar"``.
         inlet: ``"developed"`` or ``"plenum"``; default the section's ``inlet`` attribute
             (``"developed"`` when it has none).
-        mesh_level: 0 (coarse) to 3; every size is divided by 1.5 per level; default 1.
+        mesh_level: 0 (coarse) to 3; block meshes: every size halved per level (nested;
+            gmsh fallback for chamfered sections: / 1.5); default 1.
         max_iterations: SIMPLE iterations before the run counts as not converged.
         keep_case: keep the case directory of a converged run (failed runs are always kept).
         work_dir: parent of the temporary case directory (default the system temp dir).

@@ -96,3 +96,18 @@ def test_default_level_cell_budget():
     _, m = _mesh(_reed(0.1), 1)
     assert len(m.cells) == pytest.approx(5024, rel=0.1)
     assert math.isfinite(float(m.nodes.sum()))
+
+
+def test_build_mesh_uses_blocks_for_rectilinear_sections_and_gmsh_otherwise():
+    """cfd.openfoam.build_mesh: the default reed section gets the block mesh (every cell a
+    quad, possibly with hanging nodes: no triangles), a chamfered entrance gets gmsh's quads
+    and triangles; both are closed polyMeshes with the section's patches."""
+    from cfd.openfoam import build_mesh
+
+    blocks = build_mesh(_reed(0.1), D, 0)
+    _, direct = _mesh(_reed(0.1), 0)
+    assert blocks.n_cells == len(direct.cells)
+    chamfered = build_mesh(_reed(0.1, entrance_chamfer_m=0.5e-3), D, 0)
+    for m in (blocks, chamfered):
+        assert {"inlet", "outlet", "wall", "seat", "reed"} <= set(m.patches)
+        assert m.n_cells > 500

@@ -16,8 +16,9 @@ level ``n + 1`` (exactly: the same ``F`` evaluated at the same ``xi``) and every
 the first cell at the walls included, halves per level: a nested family of constant ratio 2,
 as the Richardson / GCI procedure wants (Celik et al., J. Fluids Eng. 130 (2008) 078001).
 
-Blocks away from the near box take every 2nd or 4th point of the lines that cross them (the
-fine rows of the gap and the fine columns of the port edge are not carried to the far field);
+Blocks away from the features take every 2nd point (every 4th beyond a second band, if
+``coarsen_bands`` has two) of the lines that cross them (the fine rows of the gap and the
+fine columns of the port edge are not carried to the far field);
 where a coarser block meets a finer one the coarse cells get the fine block's points on their
 edge (hanging nodes: polygonal cells, 2:1 at most), as snappyHexMesh does. The coarsening
 pattern is the same on every level, so the family stays nested.

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from cfd.errors import FlowConvergenceError, FlowError
+from cfd.openfoam_blocks import block_mesh, is_rectilinear
 from cfd.openfoam_case import (
     P0,
     RANS_FIELDS,
@@ -48,7 +49,7 @@ from cfd.openfoam_case import (
     stop_now,
     write_case,
 )
-from cfd.openfoam_mesh import SizeZone, mesh_section, write_polymesh
+from cfd.openfoam_mesh import SizeZone, check_axis, extrude, mesh_section, write_polymesh
 from cfd.registry import SectionFlow, port_area_3d, register_backend
 
 logger = logging.getLogger(__name__)
@@ -58,8 +59,14 @@ TURBULENCE_MODELS = (*RANS_FIELDS, "laminar")
 INLETS = ("developed", "plenum")
 MESH_LEVELS = (0, 1, 2, 3)
 DEFAULT_MESH_LEVEL = 1
-#: refinement ratio between consecutive mesh levels (every size divided by it)
-LEVEL_RATIO = 1.5
+#: refinement ratio between consecutive mesh levels of the structured block meshes (every
+#: cell size, the first cell at the walls included, halves per level; nested)
+LEVEL_RATIO = 2.0
+#: refinement ratio of the gmsh fallback (sections with an entrance chamfer)
+GMSH_LEVEL_RATIO = 1.5
+#: mesh generation, in the flow stage's cache key (``cache_version``): "blocks-1" = the
+#: structured nested block meshes of cfd.openfoam_blocks (session 5; before: gmsh quads)
+MESH_VERSION = "blocks-1"
 DEFAULT_REYNOLDS_NUMBER = 4.0e4
 #: shortest port passage of a developed inlet [port diameters]
 MIN_PASSAGE = 2.0
@@ -87,11 +94,22 @@ DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 2000
 #: a lift that settles with no relaxation of the ladder (a SIMPLE limit cycle or a physically
 #: unsteady jet) is accepted as the mean over its last AVERAGE_WINDOW iterations when the inlet
-#: flux and the reed force stay within AVERAGE_TOLERANCE ((max - min) / mean) there: the mean
-#: is then known to +-half that spread (the spread is in the lift's info); wider swings raise
-#: FlowConvergenceError. Measured limit cycles: docs/cfd.md, "Limits (openfoam)".
+#: flux and the reed force stay within AVERAGE_TOLERANCE ((max - min) / mean) there AND the
+#: means of the two halves of the window agree to STEADY_TOLERANCE (a cycle about a fixed
+#: mean, no drift): the mean is then known to the steady tolerance, whatever the swing (the
+#: spread and the drift are in the lift's info); wider swings or a drifting mean raise
+#: FlowConvergenceError. Session 5: 4 % / 8 % (before 2 % / 4 %, without the drift check): on
+#: the structured meshes the default level-1 reed section at h = 0.1 d swings by 2.6 % (flux)
+#: and 6.8 % (force) with a drift of 3e-6 / 2e-4 between the halves. Measured limit cycles:
+#: docs/cfd.md, "Limits (openfoam)".
 AVERAGE_WINDOW = 500
-AVERAGE_TOLERANCE = {"inlet": 0.02, "reed": 0.04}
+AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.08}
+#: a run that has not settled by this iteration is stopped early and averaged when its last
+#: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
+#: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no
+#: drift): the mean is then as good as after max_iterations, at half the cost (session 5;
+#: before, such lifts always ran max_iterations)
+AVERAGE_AFTER = 1000
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
 _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912",
@@ -143,6 +161,12 @@ def openfoam_available() -> bool:
 def openfoam_version() -> str:
     """The OpenFOAM version string (e.g. ``"v1912"``), for cache keys."""
     return find_openfoam().version
+
+
+def cache_version() -> str:
+    """OpenFOAM's version and the mesh generation (``MESH_VERSION``), for the flow stage's
+    cache key: a new mesh family changes every openfoam key."""
+    return f"{openfoam_version()} mesh {MESH_VERSION}"
 
 
 def _version(project_dir: str) -> str:
@@ -209,7 +233,7 @@ def check_options(section, *, reynolds_number, turbulence, inlet, mesh_level) ->
 @dataclass(frozen=True)
 class MeshSizes:
     """Cell sizes of mesh level 1 in port diameters; level n divides them (and the growth
-    slopes of the zones) by 1.5^(n-1)."""
+    slopes of the zones) by 1.5^(n-1) (the gmsh fallback, ``GMSH_LEVEL_RATIO``)."""
 
     background: float = 0.25  # far field of the plenums
     wall: float = 0.04  # along walls
@@ -228,7 +252,7 @@ MESH_SIZES = MeshSizes()
 def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone, ...]]:
     """Background size and refinement zones (units of d) at mesh ``level``."""
     m = MESH_SIZES
-    f = LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
+    f = GMSH_LEVEL_RATIO ** (DEFAULT_MESH_LEVEL - level)
     h = section.lift_m / scale
     gap = min(h / m.gap_cells, m.gap_max)
     tags = section.edge_tags
@@ -246,6 +270,20 @@ def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone
     if near:
         zones.append(SizeZone(size=gap * f, radius=1.2 * h, edges=near, growth=0.15 * f))
     return m.background * f, tuple(zones)
+
+
+def build_mesh(section, scale: float, level: int):
+    """The polyMesh of ``section`` (lengths divided by ``scale``) at mesh ``level``: the
+    structured nested block mesh (:mod:`cfd.openfoam_blocks`) for rectilinear sections (every
+    section without an entrance chamfer), else gmsh's unstructured quads (``mesh_zones``)."""
+    v = np.asarray(section.vertices_m) / scale
+    if is_rectilinear(v):
+        check_axis(v, section.edge_tags, kind=section.kind, name=section.name)
+        m2 = block_mesh(v, section.edge_tags, section.sharp_corners, level=level)
+        return extrude(m2.nodes, m2.cells, m2.edge_lines, kind=section.kind)
+    background, zones = mesh_zones(section, scale, level)
+    return mesh_section(v, section.edge_tags, kind=section.kind, background=background,
+                        zones=zones, name=section.name)
 
 
 def inlet_profile(face_x: np.ndarray, half_width: float, *, kind: str, laminar: bool):
@@ -276,7 +314,8 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
         turbulence: ``"kOmegaSST"`` or ``"laminar"``.
         inlet: ``"developed"`` or ``"plenum"``; default the section's ``inlet`` attribute
             (``"developed"`` when it has none).
-        mesh_level: 0 (coarse) to 3; every size is divided by 1.5 per level; default 1.
+        mesh_level: 0 (coarse) to 3; block meshes: every size halved per level (nested;
+            gmsh fallback for chamfered sections: / 1.5); default 1.
         max_iterations: SIMPLE iterations before the run counts as not converged.
         keep_case: keep the case directory of a converged run (failed runs are always kept).
         work_dir: parent of the temporary case directory (default the system temp dir).
@@ -293,10 +332,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     install = find_openfoam()
     scale = reference_length_m(section)
     started = time.perf_counter()
-    background, zones = mesh_zones(section, scale, mesh_level)
-    mesh = mesh_section(np.asarray(section.vertices_m) / scale, section.edge_tags,
-                        kind=section.kind, background=background, zones=zones,
-                        name=section.name)
+    mesh = build_mesh(section, scale, mesh_level)
     laminar = turbulence == "laminar"
     profile = None
     if inlet == "developed":
@@ -316,15 +352,16 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
                                      dir=parent))
         write_polymesh(mesh, case)
         write_case(case, mesh, settings)
-        log, record = _run(install, case, section, settings)
+        log, record = _run(install, case, section, settings, monitor=ResidualMonitor(
+            settings.residual_targets, average_after=AVERAGE_AFTER))
         attempts.append((settings, case, record))
         if record["converged"] or _settled_or_averaged(attempts[-1:]) is not None:
             break  # settled, or a bounded limit cycle: averaged, no further attempt
         failures.append(
             f"relaxation {relaxation or 'U 0.8'}: {max_iterations} iterations, last initial "
             f"residuals {record['residuals']}, integral spread {record['integral_spread']}, "
-            f"spread over the last {AVERAGE_WINDOW} {record['average_spread']}, "
-            f"case kept in {case}")
+            f"spread over the last {AVERAGE_WINDOW} {record['average_spread']} (drift of the "
+            f"mean {record['average_drift']}), case kept in {case}")
         if attempt < len(ladder):
             logger.info("openfoam, lift %.6g m: not settled with relaxation %s, retrying with "
                         "%s", section.lift_m, relaxation, ladder[attempt])
@@ -355,7 +392,9 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
             "relaxation": settings.relaxation or {"U": 0.8}, "attempts": attempt,
             "settled": record["converged"],
             "averaged": None if record["converged"] else {
-                "window_iterations": AVERAGE_WINDOW, "spread": record["average_spread"]},
+                "window_iterations": AVERAGE_WINDOW, "spread": record["average_spread"],
+                "drift": record["average_drift"],
+                "stopped_early_at": record["averaged_at"]},
             "wall_treatment": None if laminar else "nutkWallFunction/omegaWallFunction "
             "(y+ switching)", **result["info"],
             "table_note": f"openfoam: OpenFOAM {install.version} simpleFoam, turbulence "
@@ -380,9 +419,12 @@ def _settled_or_averaged(attempts):
             return attempt
 
     def worst(record):
-        spread = record["average_spread"]
+        spread, drift = record["average_spread"], record.get("average_drift", {})
         if not spread or record["iterations_run"] < AVERAGE_WINDOW:
             return math.inf
+        if any(drift.get(k, math.inf) > STEADY_TOLERANCE.get(k, min(STEADY_TOLERANCE.values()))
+               for k in spread):
+            return math.inf  # the mean drifts: no value to average to
         return max(v / AVERAGE_TOLERANCE.get(k, min(AVERAGE_TOLERANCE.values()))
                    for k, v in spread.items())
 
@@ -461,9 +503,11 @@ class ResidualMonitor:
     """Reads a simpleFoam log incrementally and decides convergence (see RESIDUAL_TARGETS)."""
 
     def __init__(self, targets: dict, *, window: int = STEADY_WINDOW,
-                 tolerance: float | dict = STEADY_TOLERANCE):
+                 tolerance: float | dict = STEADY_TOLERANCE, average_after: int | None = None):
         self.targets = dict(targets)
         self.window, self.tolerance = window, tolerance
+        self.average_after = average_after
+        self.averaged_at: int | None = None
         self.buffer = ""
         self.current: dict = {}
         self.last: dict = {}
@@ -499,7 +543,7 @@ class ResidualMonitor:
             elif line.startswith("ExecutionTime"):
                 self.cpu_time_s = float(line.split()[2])
                 self._close()
-        return self.converged_at is not None
+        return self.converged_at is not None or self.averaged_at is not None
 
     def _close(self):
         if not self.current:
@@ -512,6 +556,21 @@ class ResidualMonitor:
                 and min((len(v) for v in self.integrals.values()), default=0) >= self.window
                 and all(s <= self._tolerance(name) for name, s in self.spread.items())):
             self.converged_at = self.iteration
+        if (self.converged_at is None and self.averaged_at is None and self.average_after
+                and self.iteration >= self.average_after and self._steady_mean()):
+            self.averaged_at = self.iteration
+
+    def _steady_mean(self) -> bool:
+        """A bounded limit cycle about a fixed mean over the last AVERAGE_WINDOW iterations
+        (see AVERAGE_AFTER)."""
+        for name, values in self.integrals.items():
+            window = np.asarray(values[-AVERAGE_WINDOW:], dtype=float)
+            if window.size < AVERAGE_WINDOW:
+                return False
+            limit = AVERAGE_TOLERANCE.get(name, min(AVERAGE_TOLERANCE.values()))
+            if not (_spread(window) <= limit and _drift(window) <= self._tolerance(name)):
+                return False
+        return bool(self.integrals)
 
     def _tolerance(self, name: str) -> float:
         if isinstance(self.tolerance, dict):
@@ -535,10 +594,22 @@ class ResidualMonitor:
                 "iterations_run": min((len(v) for v in self.integrals.values()), default=0),
                 "average_mean": {k: float(np.mean(v)) for k, v in window.items()},
                 "average_spread": {k: float(f"{_spread(v):.3g}") for k, v in window.items()},
+                "average_drift": {k: float(f"{_drift(v):.3g}") for k, v in window.items()},
                 "last_value": {k: v[-1] for k, v in window.items()},
                 "residuals": self.last, "converged": self.converged_at is not None,
+                "averaged_at": self.averaged_at,
                 "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()},
                 "solver_cpu_time_s": self.cpu_time_s}
+
+
+def _drift(values) -> float:
+    """|mean(first half) - mean(second half)| / |mean| (inf for an empty or zero window)."""
+    a = np.asarray(values, dtype=float)
+    mean = abs(float(a.mean())) if a.size >= 2 else 0.0
+    if mean == 0.0:
+        return float("inf")
+    half = a.size // 2
+    return abs(float(a[:half].mean() - a[half:].mean())) / mean
 
 
 def _spread(values) -> float:

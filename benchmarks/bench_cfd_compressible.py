@@ -61,7 +61,7 @@ def main(argv=None) -> int:
 
     mach0 = 0.2  # first guess of the operating row's Mach number (potential table: 0.175)
     inc = solve(section, reynolds_number=reynolds(pressure_ratio(mach0, op.kappa)),
-                inlet="plenum")
+                inlet="plenum", mesher="gmsh")  # the compressible run's mesh
     a_inc = inc.effective_flow_area
     mach_op, choked = jet_mach(op.mass_flow_kg_s / a_inc, state)
     ratio_op = pressure_ratio(mach_op, op.kappa)

@@ -272,12 +272,20 @@ def mesh_zones(section, scale: float, level: int) -> tuple[float, tuple[SizeZone
     return m.background * f, tuple(zones)
 
 
-def build_mesh(section, scale: float, level: int):
+#: ``mesher`` of :func:`build_mesh` / :func:`solve`: ``"auto"`` (structured blocks for
+#: rectilinear sections, else gmsh) or ``"gmsh"`` (the unstructured quads always)
+MESHERS = ("auto", "gmsh")
+
+
+def build_mesh(section, scale: float, level: int, mesher: str = "auto"):
     """The polyMesh of ``section`` (lengths divided by ``scale``) at mesh ``level``: the
     structured nested block mesh (:mod:`cfd.openfoam_blocks`) for rectilinear sections (every
-    section without an entrance chamfer), else gmsh's unstructured quads (``mesh_zones``)."""
+    section without an entrance chamfer), else, or with ``mesher = "gmsh"``, gmsh's
+    unstructured quads (``mesh_zones``)."""
+    if mesher not in MESHERS:
+        raise FlowError(f"openfoam: mesher = {mesher!r}: expected one of {MESHERS}")
     v = np.asarray(section.vertices_m) / scale
-    if is_rectilinear(v):
+    if mesher == "auto" and is_rectilinear(v):
         check_axis(v, section.edge_tags, kind=section.kind, name=section.name)
         m2 = block_mesh(v, section.edge_tags, section.sharp_corners, level=level)
         return extrude(m2.nodes, m2.cells, m2.edge_lines, kind=section.kind)
@@ -305,7 +313,7 @@ def inlet_profile(face_x: np.ndarray, half_width: float, *, kind: str, laminar: 
 def solve(section, *, reynolds_number: float | None = None, turbulence: str = "kOmegaSST",
           inlet: str | None = None, mesh_level: int = DEFAULT_MESH_LEVEL,
           max_iterations: int = DEFAULT_MAX_ITERATIONS, keep_case: bool = False,
-          work_dir: str | Path | None = None, **unused) -> SectionFlow:
+          work_dir: str | Path | None = None, mesher: str = "auto", **unused) -> SectionFlow:
     """Solve one section with simpleFoam (registry signature, units of :mod:`cfd.registry`).
 
     Args:
@@ -332,7 +340,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     install = find_openfoam()
     scale = reference_length_m(section)
     started = time.perf_counter()
-    mesh = build_mesh(section, scale, mesh_level)
+    mesh = build_mesh(section, scale, mesh_level, mesher)
     laminar = turbulence == "laminar"
     profile = None
     if inlet == "developed":
@@ -384,7 +392,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
         result = _window_mean(result, record)
     elapsed = time.perf_counter() - started
     info = {"backend": BACKEND, "openfoam_version": install.version, "turbulence": turbulence,
-            "inlet": inlet, "mesh_level": mesh_level, "cells": mesh.n_cells,
+            "inlet": inlet, "mesh_level": mesh_level, "mesher": mesher, "cells": mesh.n_cells,
             "iterations": record["iterations"], "residuals": record["residuals"],
             "integral_spread": record["integral_spread"],
             "solver_cpu_time_s": record["solver_cpu_time_s"],

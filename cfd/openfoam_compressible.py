@@ -110,10 +110,15 @@ def coolprop_gas(fluid: str, pressure_pa: float, temperature_k: float) -> Compre
 def solve_compressible(section, gas: CompressibleGas, *, pressure_ratio: float,
                        mesh_level: int = 1, equation_of_state: str = "PengRobinsonGas",
                        max_iterations: int = DEFAULT_MAX_ITERATIONS, keep_case: bool = False,
-                       work_dir: str | Path | None = None) -> dict:
+                       work_dir: str | Path | None = None, mesher: str = "gmsh") -> dict:
     """Solve a plenum-fed ``section`` (lengths in metres) with rhoSimpleFoam at
     ``p_out / p0 = pressure_ratio``; returns ``a_ef_m2``, ``a_fe_m2``, ``mass_flow_kg_s``,
-    ``cd_port``, ``cf_port`` and ``info`` (3D values: axisymmetric sections only)."""
+    ``cd_port``, ``cf_port`` and ``info`` (3D values: axisymmetric sections only).
+
+    ``mesher`` (:func:`cfd.openfoam.build_mesh`) defaults to ``"gmsh"``, the mesh this check
+    was validated on: on the structured block mesh the default discharge lift is a limit
+    cycle, which rhoSimpleFoam does not settle in 2000 iterations (inlet flux spread 1.8 %);
+    compare with the incompressible :func:`cfd.openfoam.solve` on the same ``mesher``."""
     where = f"openfoam compressible, lift {section.lift_m:.6g} m"
     if section.kind != "axisymmetric" or getattr(section, "inlet", None) != "plenum":
         raise FlowError(f"{where}: needs an axisymmetric plenum-fed section "
@@ -130,7 +135,7 @@ def solve_compressible(section, gas: CompressibleGas, *, pressure_ratio: float,
         raise FlowError(f"{where}: rhoSimpleFoam is not on PATH (OpenFOAM {install.version})")
     started = time.perf_counter()
     d = reference_length_m(section)
-    mesh = build_mesh(section, d, mesh_level)
+    mesh = build_mesh(section, d, mesh_level, mesher)
     mesh = replace(mesh, points=np.asarray(mesh.points) * d)  # metres
     p0, p_out = gas.stagnation_pressure_pa, pressure_ratio * gas.stagnation_pressure_pa
     case = Path(tempfile.mkdtemp(prefix=f"reedsim-rhosimple-h{section.lift_m:.4g}-",
@@ -154,7 +159,7 @@ def solve_compressible(section, gas: CompressibleGas, *, pressure_ratio: float,
         integral_spread=record["integral_spread"],
         solver_cpu_time_s=record["solver_cpu_time_s"], cells=mesh.n_cells,
         wall_time_s=round(time.perf_counter() - started, 2), pressure_ratio=pressure_ratio,
-        equation_of_state=equation_of_state, mesh_level=mesh_level,
+        equation_of_state=equation_of_state, mesh_level=mesh_level, mesher=mesher,
         openfoam_version=install.version, y_plus=read_y_plus(case),
         reynolds_number_ideal=gas.density_kg_m3 * u_ref * d / gas.viscosity_pa_s)
     if keep_case:

@@ -95,7 +95,7 @@ def test_operating_ratio_mass_flow_is_the_nozzle_formula_with_the_incompressible
     ratio = 0.98836  # the default case's operating row (benchmarks/bench_cfd_compressible.py)
     dp = (1.0 - ratio) * gas.stagnation_pressure_pa
     reynolds = math.sqrt(2.0 * dp * gas.density_kg_m3) * 4.5e-3 / gas.viscosity_pa_s
-    inc = solve(section, reynolds_number=reynolds, inlet="plenum")
+    inc = solve(section, reynolds_number=reynolds, inlet="plenum", mesher="gmsh")  # same mesh
     res = solve_compressible(section, gas, pressure_ratio=ratio)
     info = res["info"]
     rho0 = info["stagnation_density_kg_m3"]

@@ -100,10 +100,12 @@ DEFAULT_MAX_ITERATIONS = 2000
 #: spread and the drift are in the lift's info); wider swings or a drifting mean raise
 #: FlowConvergenceError. Session 5: 4 % / 8 % (before 2 % / 4 %, without the drift check): on
 #: the structured meshes the default level-1 reed section at h = 0.1 d swings by 2.6 % (flux)
-#: and 6.8 % (force) with a drift of 3e-6 / 2e-4 between the halves. Measured limit cycles:
-#: docs/cfd.md, "Limits (openfoam)".
+#: and 6.8 % (force) with a drift of 3e-6 / 2e-4 between the halves. The reed-force bound is
+#: 12 % since the default 10-lift table (session 5): its lift 0.089 d swings by 9.3 % about a
+#: mean steady to 5e-4; the drift check, not the swing, is what bounds the error of the mean.
+#: Measured limit cycles: docs/cfd.md, "Limits (openfoam)".
 AVERAGE_WINDOW = 500
-AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.08}
+AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.12}
 #: a run that has not settled by this iteration is stopped early and averaged when its last
 #: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
 #: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no

@@ -211,18 +211,22 @@ def _cycling_record(flux_amplitude, force_amplitude, iterations=700):
 def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     """Rule for lifts that do not settle (docs/cfd.md, "Limits"): the mean over the last
     AVERAGE_WINDOW iterations is taken when the flux swings by at most 4 % and the reed force
-    by 8 % ((max - min) / mean) and the mean does not drift; the stored areas are the window
+    by 12 % ((max - min) / mean) and the mean does not drift; the stored areas are the window
     means (a sine of amplitude a about 1 averages to 1 within a / 10 over 500 iterations of
     period 44)."""
     from cfd.openfoam import AVERAGE_TOLERANCE, _settled_or_averaged, _window_mean
 
-    assert AVERAGE_TOLERANCE == {"inlet": 0.04, "reed": 0.08}
+    assert AVERAGE_TOLERANCE == {"inlet": 0.04, "reed": 0.12}
     small, wide = _cycling_record(0.016, 0.06), _cycling_record(0.04, 0.06)
     assert not small["converged"] and small["average_spread"]["inlet"] == pytest.approx(
         0.032, rel=0.01)
     assert small["average_drift"]["inlet"] < 2e-3
     assert _settled_or_averaged([(None, "a", wide), (None, "b", small)])[1] == "b"
     assert _settled_or_averaged([(None, "a", wide)]) is None
+    # reed force about 2 swinging by 2 x 0.1 / 2 = 10 % (the default table's 0.089 d: 9.3 %) is
+    # averaged, by 13 % it is not
+    assert _settled_or_averaged([(None, "c", _cycling_record(0.016, 0.1))]) is not None
+    assert _settled_or_averaged([(None, "d", _cycling_record(0.016, 0.13))]) is None
     drifting = dict(small, average_drift={"inlet": 3e-3, "reed": 0.0})
     assert _settled_or_averaged([(None, "c", drifting)]) is None
     result = {"a_ef": 1.0, "a_fe": 2.0, "info": {"cd_port": 1.0, "cf_port": 2.0}}

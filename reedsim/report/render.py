@@ -52,13 +52,20 @@ def _png(fig, what: str) -> bytes:
     except (ValueError, RuntimeError, MemoryError) as exc:
         raise RenderError(f"drawing {what} failed ({exc}); use --no-figures for a numeric "
                           "report") from None
-    if img.size == 0 or float(img[..., :3].std()) < 1.0:
-        raise RenderError(f"drawing {what} produced an empty picture; use --no-figures for a "
-                          "numeric report")
+    # the drawn buffer encoded as savefig would, without redrawing
+    return image_png(img, f"drawing {what} produced an empty picture; use --no-figures for "
+                     "a numeric report", origin="upper", dpi=fig.dpi)
+
+
+def image_png(img, empty_message: str, **imsave_options) -> bytes:
+    """PNG bytes of the image array ``img``; :class:`RenderError` with ``empty_message``
+    when it is empty or of one flat colour (a broken renderer, never a figure)."""
     from matplotlib.image import imsave
 
-    buf = io.BytesIO()      # the drawn buffer encoded as savefig would, without redrawing
-    imsave(buf, img, format="png", origin="upper", dpi=fig.dpi)
+    if img is None or img.size == 0 or float(np.asarray(img)[..., :3].std()) < 1.0:
+        raise RenderError(empty_message)
+    buf = io.BytesIO()
+    imsave(buf, img, format="png", **imsave_options)
     return buf.getvalue()
 
 

@@ -15,12 +15,11 @@ colour is an error, never a figure.
 
 from __future__ import annotations
 
-import io
 import os
 
 import numpy as np
 
-from reedsim.report.render import MODE_COUNT, RenderError
+from reedsim.report.render import MODE_COUNT, RenderError, image_png
 
 #: off-axis view direction (from the focal point toward the camera); the matplotlib mode
 #: figure's elevation and azimuth are taken from it
@@ -40,8 +39,6 @@ def _pyvista():
 
 
 def _screenshot(plotter, what: str) -> bytes:
-    from matplotlib.image import imsave
-
     try:
         img = plotter.screenshot(return_img=True)
     except Exception as exc:  # noqa: BLE001 - VTK raises many kinds
@@ -49,12 +46,10 @@ def _screenshot(plotter, what: str) -> bytes:
                           "libosmesa6 (see .ci/run), or use the default renderer") from None
     finally:
         plotter.close()
-    if img is None or img.size == 0 or float(np.asarray(img, float).std()) < 1.0:
-        raise RenderError(f"offscreen rendering of {what} produced an empty picture (no "
-                          "working OpenGL: install libegl1 or libosmesa6, see .ci/run)")
-    buf = io.BytesIO()
-    imsave(buf, np.ascontiguousarray(img[..., :3]), format="png")
-    return buf.getvalue()
+    if img is not None:
+        img = np.ascontiguousarray(img[..., :3])
+    return image_png(img, f"offscreen rendering of {what} produced an empty picture (no "
+                     "working OpenGL: install libegl1 or libosmesa6, see .ci/run)")
 
 
 def _surface(pv, points_xy, triangles, z=None):

@@ -233,6 +233,13 @@ def compression_states(fluid, *, evaporating_temperature_k, condensing_temperatu
                          f"from {inlet_temperature_k:.2f} K ({exc})") from None
 
 
+#: the rating fields that follow the cylinder-inlet temperature (:func:`_inlet_values`,
+#: :func:`with_inlet_temperature`): what the shell balance moves during a solve
+INLET_FIELDS = ("inlet_temperature_k", "inlet_density_kg_m3", "inlet_enthalpy_j_kg",
+                "inlet_internal_energy_j_kg", "inlet_cv_j_kg_k", "inlet_kappa",
+                "inlet_viscosity_pa_s", "inlet_conductivity_w_m_k", "inlet_cp_j_kg_k")
+
+
 def _inlet_values(st, CP, ps, inlet_temperature_k) -> dict:
     st.update(CP.PT_INPUTS, ps, inlet_temperature_k)
     return dict(

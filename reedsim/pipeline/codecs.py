@@ -189,16 +189,10 @@ def _cycle_to(value) -> dict:
     return tree
 
 
-#: the rating fields the shell balance moves with the cylinder inlet (rom.properties)
-_INLET_FIELDS = ("inlet_temperature_k", "inlet_density_kg_m3", "inlet_enthalpy_j_kg",
-                 "inlet_internal_energy_j_kg", "inlet_cv_j_kg_k", "inlet_kappa",
-                 "inlet_viscosity_pa_s", "inlet_conductivity_w_m_k", "inlet_cp_j_kg_k")
-
-
 def _inlet_gas_from(tree, inputs, t_in: float, where: str):
     """The gas model a cycle ended with: the inputs' own, or (shell balance) the same model
     at the stored cylinder inlet; anything else is not this entry's gas."""
-    from rom.properties import GasModel, RatingProperties
+    from rom.properties import INLET_FIELDS, GasModel, RatingProperties
 
     if not isinstance(tree, dict) or list(tree) != ["rating", "params"]:
         raise p.PlainDataError(f"{where}: expected the fields ['rating', 'params']")
@@ -209,7 +203,7 @@ def _inlet_gas_from(tree, inputs, t_in: float, where: str):
         return gas
     moved = {f.name for f in dataclasses.fields(rating)
              if getattr(rating, f.name) != getattr(gas.rating, f.name)}
-    if inputs.shell_balance is None or not moved <= set(_INLET_FIELDS) or \
+    if inputs.shell_balance is None or not moved <= set(INLET_FIELDS) or \
             rating.inlet_temperature_k != t_in:
         raise p.PlainDataError(f"{where}: the stored gas state is not the inputs' "
                                f"(fields {sorted(moved)} differ)")

@@ -174,3 +174,17 @@ def test_a_balance_beyond_its_temperature_cap_says_so():
                                "solver.max_cycles": 12})
     with pytest.raises(ConvergenceError, match=r"above 540\.0 K .*conductance_w_k"):
         simulate(build.cycle_inputs(case))
+
+
+def test_inlet_fields_are_what_the_inlet_temperature_moves():
+    """rom.properties.INLET_FIELDS (what a stored shell-balance cycle may differ in from its
+    inputs, reedsim.pipeline.codecs) names exactly the fields with_inlet_temperature
+    re-evaluates: the cylinder-inlet temperature and the CoolProp values at it."""
+    from CoolProp import CoolProp as CP
+
+    from rom.properties import INLET_FIELDS, _inlet_values
+
+    st = CP.AbstractState("HEOS", "R600a")
+    st.update(CP.QT_INPUTS, 1.0, TE)
+    values = _inlet_values(st, CP, st.p(), 320.0)
+    assert set(INLET_FIELDS) == {"inlet_temperature_k", *values}

@@ -430,7 +430,7 @@ def _balance_target(inp: CycleInputs, q) -> tuple[float, float]:
     heat = bal.heat_w(electrical_power_w=electric, indicated_power_w=w_ind,
                       suction_temperature_k=t_suc)
     mdot = (m_cycle + q[K.Q_MLEAK]) * f
-    share = m_cycle / (rating.suction_density_kg_m3 * inp.kinematics.swept_volume_m3)
+    share = _volumetric_efficiency(inp, m_cycle * f)
     return t_suc + heat / max(mdot * rating.inlet_cp_j_kg_k, 1e-12), share
 
 
@@ -688,6 +688,12 @@ def _delivered_and_powers(inp: CycleInputs, q) -> tuple[float, float, float, flo
     return m_cycle, w_ind, shaft, electric
 
 
+def _volumetric_efficiency(inp: CycleInputs, mdot: float) -> float:
+    """Delivered mass flow over the swept volume's flow at the suction density."""
+    return mdot / (inp.gas.rating.suction_density_kg_m3 * inp.kinematics.swept_volume_m3
+                   * inp.speed_hz)
+
+
 def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
     """Performance and balances from the quadratures q of the revolution (du: change of U)."""
     f = inp.speed_hz
@@ -706,8 +712,7 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
         eer_btu_per_wh=BTU_PER_WH * cop, cop=cop, cooling_capacity_w=capacity,
         mass_flow_kg_s=mdot, indicated_power_w=w_ind, shaft_power_w=shaft,
         electrical_power_w=electric,
-        volumetric_efficiency=mdot / (rating.suction_density_kg_m3
-                                      * inp.kinematics.swept_volume_m3 * f),
+        volumetric_efficiency=_volumetric_efficiency(inp, mdot),
         isentropic_efficiency=mdot * dh_s / shaft if shaft > 0 else float("nan"),
         indicated_isentropic_efficiency=mdot * dh_s / w_ind if w_ind > 0 else float("nan"),
         suction_pressure_pa=rating.suction_pressure_pa,

@@ -294,9 +294,13 @@ def test_table_in_parallel_matches_a_single_solve_and_keeps_the_record():
                        lifts_m=lifts, section="axisymmetric", reynolds_number=100.0,
                        turbulence="laminar", inlet="developed", workers=2)
     single = solve(_reed(0.1), reynolds_number=100.0, turbulence="laminar", inlet="developed")
-    # the same case run twice: deterministic to round-off (the monitor may stop one
-    # iteration apart under different load, which moves results by < 1e-6)
-    assert table.effective_flow_area_m2[1] == pytest.approx(single.effective_flow_area, rel=1e-5)
+    # the same case run twice: the monitor stops the solver by rewriting controlDict while it
+    # runs, so under different load the two runs stop some iterations apart. On the gmsh
+    # meshes that moved A_ef by < 1e-6; on the structured meshes (session 5) one full-suite
+    # run measured 2.0e-5 (8.416653e-06 against 8.416822e-06 m2; alone the test passes at
+    # 1e-5). 1e-4: 5x that, still 20x below the steady tolerance the monitor certifies. A
+    # deterministic stop (an endTime fixed from the detected iteration) is open work.
+    assert table.effective_flow_area_m2[1] == pytest.approx(single.effective_flow_area, rel=1e-4)
     for row in table.info:
         assert row["iterations"] > 0 and row["residuals"]["p"] < 1e-4
         assert row["turbulence"] == "laminar" and row["openfoam_version"]

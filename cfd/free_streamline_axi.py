@@ -95,6 +95,7 @@ class AxiSolution:
     iterations: int
     residual: float
     history: list = field(default_factory=list)
+    remeshes: int = 1
 
     @property
     def flow_area(self) -> float:
@@ -161,11 +162,6 @@ def _cut_length(pts: np.ndarray, cut) -> float:
     return float(s[-1] + (-c[-1]) / t[k])
 
 
-def _signed_area(v: np.ndarray) -> float:
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
 def _normals(pts: np.ndarray, outward_left: bool) -> np.ndarray:
     tan = np.zeros_like(pts)
     tan[1:-1] = pts[2:] - pts[:-2]
@@ -176,34 +172,69 @@ def _normals(pts: np.ndarray, outward_left: bool) -> np.ndarray:
     return -right if outward_left else right
 
 
-def _slave_corner(pts: np.ndarray, tangent: np.ndarray, rho_c: float) -> int:
-    """Put the nodes within ``rho_c`` of the corner on ``y = c rho^1.5`` (in place); returns
-    the index of the first free node."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-    k = max(int(np.searchsorted(s, rho_c)), 2)
-    normal = np.array([-tangent[1], tangent[0]])
-    yk = float((pts[k] - pts[0]) @ normal)
-    c = yk / s[k] ** 1.5  # arclength for the wall-wise distance: equal to leading order
-    for i in range(1, k):
-        pts[i] = pts[0] + s[i] * tangent + c * s[i] ** 1.5 * normal
-    return k
+def _spines(pts: np.ndarray, cut) -> np.ndarray:
+    """Fixed directions the free nodes move along: the unit normals of ``pts`` (the base line),
+    the last one along the cut line, so the last node stays on the cut."""
+    tan = np.zeros_like(pts)
+    tan[1:-1] = pts[2:] - pts[:-2]
+    tan[0] = pts[1] - pts[0]
+    tan[-1] = pts[-1] - pts[-2]
+    tan /= np.linalg.norm(tan, axis=1)[:, None]
+    out = np.column_stack([-tan[:, 1], tan[:, 0]])
+    out[-1] = (0.0, 1.0) if cut[0] == "r" else (1.0, 0.0)
+    return out
 
 
-def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
-                       tolerance: float = 1e-6, max_iterations: int = 60,
-                       relaxation: float = 1.0, label: str = "",
-                       planar: bool = False, corner_fraction: float = 0.015) -> AxiSolution:
-    """Iterate the trial free streamlines of ``problem`` to convergence.
+@dataclass
+class _Line:
+    """A trial free streamline: node ``i`` at ``base[i] + eta[i] * spine[i]`` (``base`` its
+    position when meshed, ``arc`` the arclength along it); the nodes before ``first`` are the
+    departure zone (on ``eta = c s^(3/2)``, ``c`` set by node ``first``)."""
 
-    ``resolution`` scales every mesh size (0.5 halves them). Raises
-    :class:`~cfd.errors.FlowConvergenceError` (naming ``label``) when the free-node
-    streamline mismatch does not fall below ``tolerance * Psi`` in ``max_iterations``.
-    """
+    base: np.ndarray
+    spine: np.ndarray
+    eta: np.ndarray
+    arc: np.ndarray
+    first: int
+    tangent: np.ndarray
+
+    @classmethod
+    def start(cls, pts, *, spacing, cut, zone: float, tangent) -> _Line:
+        pts = _resample(pts, spacing, _cut_length(pts, cut))
+        pts[-1, 0 if cut[0] == "r" else 1] = cut[1]
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        return cls(base=pts, spine=_spines(pts, cut), eta=np.zeros(len(pts)), arc=arc,
+                   first=max(int(np.searchsorted(arc, zone)), 2),
+                   tangent=np.asarray(tangent, dtype=float))
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.base + self.eta[:, None] * self.spine
+
+    def move(self, dn: np.ndarray, normals: np.ndarray) -> None:
+        """Move the nodes after the corner by ``dn`` along ``normals`` (projected on their
+        spines), then put the departure zone back on ``c s^(3/2)``."""
+        cos = np.einsum("ij,ij->i", normals[1:], self.spine[1:])
+        cos = np.where(np.abs(cos) < 0.3, np.copysign(0.3, cos), cos)
+        self.eta[1:] += dn / cos
+        k = self.first
+        # on y = c s^(3/2) off the wall's tangent line (arclength for the wall-wise distance:
+        # equal to leading order), projected on the spines
+        t = self.tangent
+        normal = np.array([-t[1], t[0]])
+        pts = self.points
+        c = float((pts[k] - pts[0]) @ normal) / self.arc[k] ** 1.5
+        s = self.arc[1:k]
+        target = pts[0] + np.outer(s, t) + np.outer(c * s**1.5, normal)
+        self.eta[1:k] = np.einsum("ij,ij->i", target - self.base[1:k], self.spine[1:k])
+
+
+def _field(trial, mesh, planar: bool):
+    """``psi_0`` (the trial free lines' natural terms, ``Psi = 0``) and ``psi_1`` (the unit
+    flow's Dirichlet data, no natural term) on ``mesh``: one assembly and factorisation."""
     from scipy.sparse.linalg import splu
     from skfem import Basis, BilinearForm, ElementTriP2, FacetBasis, LinearForm, asm
     from skfem.helpers import dot, grad
-
-    from cfd.navier_stokes_mesh import MeshingError, Refinement, mesh_polygon
 
     @BilinearForm
     def stokes(u, v, w):
@@ -215,135 +246,104 @@ def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
     def unit(v, w):
         return v
 
+    basis = Basis(mesh, ElementTriP2(), intorder=4)
+    K = asm(stokes, basis).tocsr()
+    rhs = np.zeros(basis.N)
+    for side, sign in (("a", 1.0), ("b", -1.0)):
+        if f"free_{side}" in mesh.boundaries:
+            fbasis = FacetBasis(mesh, basis.elem, facets=mesh.boundaries[f"free_{side}"],
+                                intorder=4)
+            rhs += sign * asm(unit, fbasis)
+    free, fixed, g1 = trial.free, trial.fixed, trial.lifting
+    lu = splu(K[free][:, free].tocsc())
+    psi0 = np.zeros(basis.N)
+    psi0[free] = lu.solve(rhs[free])
+    psi1 = g1.copy()
+    psi1[free] = lu.solve(-(K[free][:, fixed] @ g1[fixed]))
+    return basis, psi0, psi1
+
+
+def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
+                       tolerance: float = 1e-6, max_iterations: int = 60,
+                       relaxation: float = 1.0, label: str = "",
+                       planar: bool = False, corner_fraction: float = 0.015,
+                       edge_zone: float = 0.2, initial_lines: dict | None = None,
+                       callback=None) -> AxiSolution:
+    """Iterate the trial free streamlines of ``problem`` to convergence.
+
+    ``resolution`` scales every mesh size (0.5 halves them). The departure zone of side A
+    is ``corner_fraction * l * resolution`` (shrinks with the mesh), that of side B
+    ``edge_zone * l`` (fixed; module docstring). ``initial_lines`` (side -> polyline from the
+    corner, e.g. the lines of a neighbouring lift) replaces the problem's first guess.
+    ``callback(iteration, lines, flow, mismatch)`` is called after each iteration. Raises
+    :class:`~cfd.errors.FlowConvergenceError` (naming ``label``) when the free-node
+    streamline mismatch does not fall below ``tolerance * Psi`` in ``max_iterations``.
+    """
+    from cfd.free_streamline_axi_mesh import make_trial_mesh
+
     ell = problem.scale
-    h_corner = 0.01 * ell * resolution
-    h_line = 0.08 * ell * resolution
-    h_back = (problem.background or 0.25 * ell) * resolution
-    rho_c = corner_fraction * ell * resolution  # about 1.5 corner cells: shrinks with h
-    max_step = 0.1 * ell  # largest move of a free node per iteration
+    sizes = (0.01 * ell * resolution, 0.08 * ell * resolution,
+             (problem.background or 0.25 * ell) * resolution)
+    zones = {"a": corner_fraction * ell * resolution,
+             "b": max(corner_fraction * ell * resolution, edge_zone * ell)}
 
     def spacing(s):
-        return min(h_line, h_corner + 0.12 * s)
+        return min(sizes[1], sizes[0] + 0.12 * s)
 
-    lines = {fl.side: np.array(fl.initial, dtype=float) for fl in problem.lines}
-    meta = {fl.side: fl for fl in problem.lines}
-    history = []
-    flow = float("nan")
+    tangents = {fl.side: fl.tangent for fl in problem.lines}
+    start = {fl.side: np.array(fl.initial, dtype=float) for fl in problem.lines}
+    start.update({k: np.asarray(v, dtype=float) for k, v in (initial_lines or {}).items()})
+    history, trial, remeshes = [], None, 0
     residual = float("inf")
+    lines: dict[str, _Line] = {}
     for it in range(1, max_iterations + 1):
-        for side, pts in lines.items():
-            pts = _resample(pts, spacing, _cut_length(pts, problem.cut))
-            pts[-1, 0 if problem.cut[0] == "r" else 1] = problem.cut[1]
-            lines[side] = pts
-        wall_a = np.asarray(problem.wall_a, dtype=float)
-        fa = lines["a"]
-        verts = [tuple(p) for p in wall_a] + [tuple(p) for p in fa[1:]]
-        tags = [f"a:{t}" for t in (problem.tags_a or ("wall",) * (len(wall_a) - 1))]
-        tags += ["free_a"] * (len(fa) - 1)
-        corner_ids = [len(wall_a) - 1]
-        if problem.wall_b is None:
-            verts += [(0.0, float(fa[-1, 1])), (0.0, float(wall_a[0, 1]))]
-            tags += ["outlet", "b:axis"]
-        else:
-            fb_ = lines["b"][::-1]
-            verts += [tuple(p) for p in fb_]
-            tags += ["outlet"] + ["free_b"] * (len(fb_) - 1)
-            corner_ids.append(len(verts) - 1)
-            wall_b = np.asarray(problem.wall_b, dtype=float)[::-1]
-            verts += [tuple(p) for p in wall_b[1:]]
-            tb = problem.tags_b or ("wall",) * (len(wall_b) - 1)
-            tags += [f"b:{t}" for t in reversed(tb)]
-        tags.append("inlet")  # the closing edge, from the axis to side A's first vertex
-        verts_arr = np.array(verts)
-        reverse = _signed_area(verts_arr) < 0.0  # side A walks clockwise (e.g. Borda)
-        if reverse:  # vertex i -> n-1-i; edge i (i -> i+1) becomes edge n-2-i
-            n = len(verts_arr)
-            verts_arr = verts_arr[::-1].copy()
-            tags = [tags[(n - 2 - i) % n] for i in range(n)]
-            corner_ids = [n - 1 - c for c in corner_ids]
-        free_edges = tuple(i for i, t in enumerate(tags) if t.startswith("free"))
-        try:
-            pm = mesh_polygon(verts_arr, tags, size=h_back, name=problem.name, refinements=[
-                Refinement(size=h_corner, vertices=tuple(corner_ids), growth=0.2),
-                Refinement(size=h_line, edges=free_edges, growth=0.2)])
-        except MeshingError as exc:
-            raise FlowConvergenceError(f"axisymmetric free streamline{label}: the trial "
-                                       f"domain cannot be meshed at iteration {it}: {exc}") \
-                from exc
-        mesh = pm.mesh
-        basis = Basis(mesh, ElementTriP2(), intorder=4)
-        K = asm(stokes, basis).tocsr()
-        rhs = np.zeros(basis.N)
-        for side, sign in (("a", 1.0), ("b", -1.0)):
-            if f"free_{side}" in mesh.boundaries:
-                fbasis = FacetBasis(mesh, basis.elem, facets=mesh.boundaries[f"free_{side}"],
-                                    intorder=4)
-                rhs += sign * asm(unit, fbasis)
-        names_a = [t for t in mesh.boundaries if t.startswith("a:")]
-        names_b = [t for t in mesh.boundaries if t.startswith("b:")]
-        dofs_a = basis.get_dofs(set(names_a)).flatten()
-        dofs_b = basis.get_dofs(set(names_b)).flatten()
-        dofs_in = basis.get_dofs("inlet").flatten()
-        fixed = np.unique(np.concatenate([dofs_a, dofs_b, dofs_in]))
-        free = np.setdiff1d(np.arange(basis.N), fixed)
-        r_in = float(wall_a[0, 0])
-        g1 = np.zeros(basis.N)
-        g1[dofs_in] = (basis.doflocs[0, dofs_in] / r_in) ** (1 if planar else 2)
-        g1[dofs_a] = 1.0
-        g1[dofs_b] = 0.0
-        lu = splu(K[free][:, free].tocsc())
-        psi0 = np.zeros(basis.N)
-        psi0[free] = lu.solve(rhs[free])
-        psi1 = g1.copy()
-        psi1[free] = lu.solve(-(K[free][:, fixed] @ g1[fixed]))
-        # nodes of the free streamlines (polygon vertices are mesh vertices)
-        tree_pts = mesh.p.T
-        idx, firsts = {}, {}
-        for side, pts in lines.items():
-            idx[side] = np.array([int(np.argmin(np.sum((tree_pts - p) ** 2, axis=1)))
-                                  for p in pts[1:]])
-            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
-                                                                axis=1))])
-            firsts[side] = max(int(np.searchsorted(s, rho_c)), 2)
-        # Psi: the near-corner (slaved) nodes on their streamlines, least squares
-        num = den = 0.0
-        for side in lines:
-            sel = idx[side][: firsts[side] - 1]
-            a0, a1 = psi0[sel], psi1[sel]
-            c1 = a1 - (1.0 if side == "a" else 0.0)
-            num -= float(a0 @ c1)
-            den += float(c1 @ c1)
-        flow = num / den
+        mesh = None
+        if trial is not None:  # morph the mesh onto the moved lines, or remesh there
+            start = {s: ln.points for s, ln in lines.items()}
+            mesh = trial.mesh_at(problem, start)
+        if mesh is None:
+            lines = {s: _Line.start(p, spacing=spacing, cut=problem.cut, zone=zones[s],
+                                    tangent=tangents[s]) for s, p in start.items()}
+            trial = make_trial_mesh(problem, {s: ln.base for s, ln in lines.items()},
+                                    sizes=sizes, planar=planar, label=label, iteration=it)
+            mesh, remeshes = trial.mesh0, remeshes + 1
+        basis, psi0, psi1 = _field(trial, mesh, planar)
+        flow = _flow(psi0, psi1, trial.line_nodes["a"][: lines["a"].first - 1])
         if not flow > 0.0:
             raise FlowConvergenceError(f"axisymmetric free streamline{label}: no positive flow "
                                        f"at iteration {it}")
         psi = psi0 + flow * psi1
         residual = 0.0
-        for side, pts in lines.items():
+        for side, line in lines.items():
             target = flow if side == "a" else 0.0
-            values = psi[idx[side]]
-            k = firsts[side]
-            residual = max(residual, float(np.max(np.abs(values[k - 1:] - target))) / flow)
-            normals = _normals(pts, outward_left=(side == "b") != reverse)
+            pts = line.points
+            values = psi[trial.line_nodes[side]]
+            mismatch = np.abs(values[line.first - 1:] - target)
+            residual = max(residual, float(np.max(mismatch)) / flow)
+            normals = _normals(pts, outward_left=(side == "b") != trial.reverse)
             gn = (1.0 if side == "a" else -1.0) * (1.0 if planar else pts[1:, 0])
             # a node moves at most 0.1 l, and at most a fifth of its distance from the corner
             # (the departure angle changes by < 12 degrees per iteration)
-            s_arc = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
-            limit = np.minimum(max_step, 0.2 * s_arc)
-            dn = np.clip((target - values) / gn, -limit, limit)
-            new = pts.copy()
-            new[1:] += relaxation * dn[:, None] * normals[1:]
-            _slave_corner(new, meta[side].tangent, rho_c)
-            lines[side] = new
+            limit = np.minimum(0.1 * ell, 0.2 * line.arc[1:])
+            line.move(relaxation * np.clip((target - values) / gn, -limit, limit), normals)
         history.append((flow, residual))
+        if callback is not None:
+            callback(it, {s: ln.points for s, ln in lines.items()}, flow, residual)
         logger.debug("axisymmetric free streamline%s: iteration %d, Psi %.9g, mismatch %.2e",
                      label, it, flow, residual)
         if residual < tolerance:
-            return AxiSolution(flow=flow, lines=lines, mesh=mesh, basis=basis, psi=psi,
-                               iterations=it, residual=residual, history=history)
+            return AxiSolution(flow=flow, lines={s: ln.points for s, ln in lines.items()},
+                               mesh=mesh, basis=basis, psi=psi, iterations=it,
+                               residual=residual, history=history, remeshes=remeshes)
     raise FlowConvergenceError(f"axisymmetric free streamline{label}: not converged in "
                                f"{max_iterations} iterations (streamline mismatch "
                                f"{residual:.2e} of the flow, tolerance {tolerance:.1e})")
+
+
+def _flow(psi0, psi1, nodes) -> float:
+    """``Psi`` that puts side A's departure-zone nodes on ``psi = Psi`` (least squares)."""
+    c1 = psi1[nodes] - 1.0
+    return -float(psi0[nodes] @ c1) / float(c1 @ c1)
 
 
 def initial_line(corner, tangent, turn_to, radius: float, length: float,
@@ -443,15 +443,15 @@ def reed_problem(section, *, cut_jets: float = 4.0) -> AxiProblem:
     t_b /= np.linalg.norm(t_b)
     h = section.lift_m
     d = section.port_width_m
-    ell = min(h, d / 4.0)
-    r_cut = max(b_corner[0], a_corner[0]) + cut_jets * ell
-    radial = np.array([1.0, 0.0])
-    gap = max(b_corner[1] - a_corner[1], 1e-3 * ell)
     # first guess: the jet leaves the reed edge about as thick as a sharp-edged curtain jet
     # (or the port jet spread over the reed circumference), the lower free streamline
     # turning under it
     a_port = math.pi * d * d / 4.0
     thick = min(0.61 * math.pi * d * h, a_port) / (2.0 * math.pi * b_corner[0])
+    ell = min(h, d / 4.0)
+    r_cut = max(b_corner[0], a_corner[0]) + cut_jets * ell
+    radial = np.array([1.0, 0.0])
+    gap = max(b_corner[1] - a_corner[1], 1e-3 * ell)
     bend = max(gap - thick, 0.3 * min(gap, ell))
     line_a = FreeLine(corner=a_corner, tangent=t_a, side="a",
                       initial=initial_line(a_corner, t_a, radial, bend, r_cut))

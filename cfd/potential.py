@@ -342,13 +342,17 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
         "cf": a_fe / a_port,
         "force_area_momentum_m2": (1.0 + v_in**2) * a_port - 2.0 * jet_z,
         "iterations": sol.iterations,
+        "remeshes": sol.remeshes,
         "residual": sol.residual,
         "dofs": int(sol.basis.N),
         "inlet": section.inlet,
     }
     mesh = axisymmetric_field_mesh(sol) if fields else None
+    # the jet boundaries in section coordinates (r, z), for the report's flow-sections figure
+    curves = {f"free_streamline_{side}": np.array(sol.lines[side]) for side in ("a", "b")} \
+        if fields else {}
     return SectionFlow(effective_flow_area=a_ef, effective_force_area=a_fe,
-                       reynolds_number=None, fields=mesh, info=info)
+                       reynolds_number=None, fields=mesh, info=info, curves=curves)
 
 
 
@@ -417,4 +421,6 @@ def solve(section: FlowSection, *, reynolds_number: float | None = None,
 
 
 register_backend(NAME, solve, sections=("planar",), viscous=False,
-                 description="free-streamline potential flow (Kirchhoff hodograph, planar)")
+                 opt_in_sections=("axisymmetric",),
+                 description="free-streamline potential flow (Kirchhoff hodograph, planar; "
+                 "axisymmetric trial-free-surface FEM on request)")

@@ -83,6 +83,9 @@ class Backend:
     # optional: solve the lifts of one table together (e.g. each warm-started from another):
     # solve_sequence(sections, **options) -> list[SectionFlow], in the order given
     solve_sequence: Callable[..., list[SectionFlow]] | None = None
+    # sections it solves only when a table asks for them (flow_table(opt_in_section=True));
+    # otherwise those requests fall back to sections[0] as any unsupported section does
+    opt_in_sections: tuple[str, ...] = ()
 
 
 BACKENDS: dict[str, Backend] = {}
@@ -93,13 +96,14 @@ def register_backend(name: str, solve: Callable[..., SectionFlow], *,
                      viscous: bool = False,
                      zero_lift_force_area: Callable[[str, float, float], float] | None = None,
                      description: str = "", parallel_lifts: bool = False,
-                     solve_sequence: Callable[..., list[SectionFlow]] | None = None) -> Backend:
+                     solve_sequence: Callable[..., list[SectionFlow]] | None = None,
+                     opt_in_sections: tuple[str, ...] = ()) -> Backend:
     """Register (or replace) a backend under ``name``; returns its record."""
     backend = Backend(name=name, solve=solve, sections=tuple(sections), viscous=viscous,
                       zero_lift_force_area=zero_lift_force_area
                       or potential_zero_lift_force_area,
                       description=description, parallel_lifts=parallel_lifts,
-                      solve_sequence=solve_sequence)
+                      solve_sequence=solve_sequence, opt_in_sections=tuple(opt_in_sections))
     BACKENDS[name] = backend
     return backend
 

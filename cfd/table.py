@@ -201,7 +201,8 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
                reynolds_number: float | None = None, stop_lift_m: float | None = None,
                lift_count: int = 10, lift_max_m: float | None = None,
                section_options: dict | None = None, fields_callback=None,
-               workers: int | None = None, **options) -> FlowTable:
+               workers: int | None = None, opt_in_section: bool = False,
+               **options) -> FlowTable:
     """Solve the flow section at each lift with ``backend`` and build the 3D table.
 
     Args:
@@ -224,6 +225,10 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
         workers: worker processes solving lifts in parallel (``concurrent.futures``, one lift
             per task); default: the number of CPUs for backends registered with
             ``parallel_lifts`` (``openfoam``), else 1 (in-process). Results do not depend on it.
+        opt_in_section: solve ``section`` with a backend that supports it on request only
+            (registry ``opt_in_sections``: ``potential`` on ``"axisymmetric"``, the
+            axisymmetric free streamline); default ``False``: such a request falls back to
+            the planar section like any unsupported one.
         **options: passed to the backend solve function.
     """
     record = get_backend(backend)
@@ -231,7 +236,8 @@ def flow_table(backend: str, *, port_diameter_m: float, reed_width_m: float,
         raise FlowError(f"flow table: section {section!r}: expected one of {KINDS}")
     notes = []
     solved = section
-    if section not in record.sections:
+    if section not in record.sections and not (opt_in_section
+                                               and section in record.opt_in_sections):
         solved = record.sections[0]
         notes.append(f"backend {backend!r} cannot solve the {section} section; the table uses "
                      f"the {solved} section and the 2D -> 3D rule")

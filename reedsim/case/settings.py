@@ -285,6 +285,9 @@ class FlowSettings(_Settings):
     #: port length of a plenum-fed section (``[compressor] valve_plate_thickness_m``); None:
     #: the section's default d / 2 (and always None with a developed inlet)
     plate_thickness_m: float | None = None
+    #: solve a section the backend supports on request only (``cfd.flow_table``'s
+    #: ``opt_in_section``; ``[<valve>.flow] axisymmetric_potential``): potential only
+    opt_in_section: bool = False
 
     _not_keyed = ("reynolds_number_source", "operating_reynolds_number", "operating_gas")
 
@@ -292,6 +295,8 @@ class FlowSettings(_Settings):
         parts = super().key_parts()
         if self.plate_thickness_m is None:  # the d / 2 default: the keys of before the key
             del parts["plate_thickness_m"]
+        if not self.opt_in_section:  # the default: the keys of before the key
+            del parts["opt_in_section"]
         return parts
 
     @property
@@ -351,6 +356,8 @@ def flow_settings(case: Case, valve: str, *, reed_width_m: float, backend: str |
         operating_gas=operating_gas(case, valve),
         plate_thickness_m=case.compressor.valve_plate_thickness_m if inlet == "plenum"
         else None,
+        opt_in_section=bool(sec.flow.axisymmetric_potential) and backend == "potential"
+        and (section or sec.flow.section) == "axisymmetric",
         **flow_reynolds_number(case, valve, backend, section or sec.flow.section))
 
 

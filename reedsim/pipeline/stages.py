@@ -291,7 +291,7 @@ def solve_flow(settings: cs.FlowSettings, *, on_lift: Callable | None = None) ->
                        stop_lift_m=s.stop_lift_m, lift_count=s.lift_count,
                        lift_max_m=s.lift_max_m if s.lifts_m is None else None,
                        section_options=s.section_options,
-                       fields_callback=each_lift,
+                       fields_callback=each_lift, opt_in_section=s.opt_in_section,
                        **{k: v for k, v in options.items() if v is not None})
     re_note = reynolds_note(s) if record.viscous else None
     if re_note:

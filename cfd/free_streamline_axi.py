@@ -211,12 +211,21 @@ class _Line:
     def points(self) -> np.ndarray:
         return self.base + self.eta[:, None] * self.spine
 
-    def move(self, dn: np.ndarray, normals: np.ndarray) -> None:
+    def move(self, dn: np.ndarray, normals: np.ndarray) -> bool:
         """Move the nodes after the corner by ``dn`` along ``normals`` (projected on their
-        spines), then put the departure zone back on ``c s^(3/2)``."""
+        spines), then put the departure zone back on ``c s^(3/2)``. Where spines converge (a
+        tight bend) this could fold the line: then the nodes move along ``normals`` instead
+        and the line is re-based on its new position (``False``: remesh)."""
+        before = self.points
         cos = np.einsum("ij,ij->i", normals[1:], self.spine[1:])
         cos = np.where(np.abs(cos) < 0.3, np.copysign(0.3, cos), cos)
         self.eta[1:] += dn / cos
+        seg = np.diff(self.points, axis=0)
+        moved = True
+        if np.any(np.einsum("ij,ij->i", seg[1:], seg[:-1]) <= 0.0):
+            self.base = before + np.vstack([[0.0, 0.0], dn[:, None] * normals[1:]])
+            self.eta[:] = 0.0
+            moved = False
         k = self.first
         # on y = c s^(3/2) off the wall's tangent line (arclength for the wall-wise distance:
         # equal to leading order), projected on the spines
@@ -227,6 +236,7 @@ class _Line:
         s = self.arc[1:k]
         target = pts[0] + np.outer(s, t) + np.outer(c * s**1.5, normal)
         self.eta[1:k] = np.einsum("ij,ij->i", target - self.base[1:k], self.spine[1:k])
+        return moved
 
 
 def _field(trial, mesh, planar: bool):
@@ -296,11 +306,13 @@ def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
     history, trial, remeshes = [], None, 0
     residual = float("inf")
     lines: dict[str, _Line] = {}
+    folded = False
     for it in range(1, max_iterations + 1):
         mesh = None
         if trial is not None:  # morph the mesh onto the moved lines, or remesh there
             start = {s: ln.points for s, ln in lines.items()}
-            mesh = trial.mesh_at(problem, start)
+            if not folded:
+                mesh = trial.mesh_at(problem, start)
         if mesh is None:
             lines = {s: _Line.start(p, spacing=spacing, cut=problem.cut, zone=zones[s],
                                     tangent=tangents[s]) for s, p in start.items()}
@@ -313,7 +325,7 @@ def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
             raise FlowConvergenceError(f"axisymmetric free streamline{label}: no positive flow "
                                        f"at iteration {it}")
         psi = psi0 + flow * psi1
-        residual = 0.0
+        residual, folded = 0.0, False
         for side, line in lines.items():
             target = flow if side == "a" else 0.0
             pts = line.points
@@ -325,7 +337,8 @@ def solve_axisymmetric(problem: AxiProblem, *, resolution: float = 1.0,
             # a node moves at most 0.1 l, and at most a fifth of its distance from the corner
             # (the departure angle changes by < 12 degrees per iteration)
             limit = np.minimum(0.1 * ell, 0.2 * line.arc[1:])
-            line.move(relaxation * np.clip((target - values) / gn, -limit, limit), normals)
+            folded |= not line.move(relaxation * np.clip((target - values) / gn, -limit, limit),
+                                    normals)
         history.append((flow, residual))
         if callback is not None:
             callback(it, {s: ln.points for s, ln in lines.items()}, flow, residual)

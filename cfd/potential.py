@@ -320,9 +320,15 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
                                ) -> SectionFlow:
     """3D ``A_ef = Q / U`` and ``A_fe = F / dp0`` of an axisymmetric reed section.
 
-    ``A_fe = 2 pi int_reed (1 - (q/U)^2) r dr`` (the reed face up to its edge; the back is in
-    dead water); ``info["force_area_momentum_m2"]`` is the same force from the momentum
-    balance of the domain (inlet pressure and momentum minus the jet's axial momentum).
+    ``A_fe`` is the reed force from the momentum balance of the domain: inlet pressure and
+    momentum ``(1 + (V/U)^2) A_port`` minus the axial momentum leaving the jet cut (the port
+    wall is vertical and the walls past the separations are in dead water, so the reed face
+    takes the rest). ``info["force_area_pressure_m2"]`` is the same force as the reed-face
+    pressure integral ``2 pi int_0^(W/2) (1 - (q/U)^2) r dr``: equal to it for the exact
+    solution, but it samples the field up to the reed edge, where the edge's departure zone
+    leaves the free-streamline condition unmet, so it depends on that zone at large lift
+    (docs/cfd.md: up to 2 % at 0.4 d, where the momentum value moves by < 1e-4 with the mesh
+    and the zone).
     """
     from cfd.free_streamline_axi import reed_problem, solve_axisymmetric
 
@@ -332,15 +338,17 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
                              resolution=AXI_RESOLUTION if resolution is None else resolution)
     a_port = section.port_area
     a_ef = sol.flow_area  # U = 1 in the solver: Q / U
-    a_fe = sol.face_integral("b:reed", lambda q, ur, uz, nr, nz: 1.0 - q * q)
-    v_in = a_ef / a_port
+    pressure = sol.face_integral("b:reed", lambda q, ur, uz, nr, nz: 1.0 - q * q)
     jet_z = sol.face_integral("outlet", lambda q, ur, uz, nr, nz: uz * (ur * nr + uz * nz))
+    a_fe = (1.0 + (a_ef / a_port) ** 2) * a_port - 2.0 * jet_z
     info = {
         "section": "axisymmetric",
         "cd_port": a_ef / a_port,
         "cd_curtain": a_ef / (math.pi * section.port_width_m * section.lift_m),
         "cf": a_fe / a_port,
-        "force_area_momentum_m2": (1.0 + v_in**2) * a_port - 2.0 * jet_z,
+        "force_area_momentum_m2": a_fe,
+        "force_area_pressure_m2": pressure,
+        "jet_axial_momentum_area_m2": 2.0 * jet_z,
         "iterations": sol.iterations,
         "remeshes": sol.remeshes,
         "residual": sol.residual,
@@ -353,8 +361,6 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
         if fields else {}
     return SectionFlow(effective_flow_area=a_ef, effective_force_area=a_fe,
                        reynolds_number=None, fields=mesh, info=info, curves=curves)
-
-
 
 
 def axisymmetric_field_mesh(sol):

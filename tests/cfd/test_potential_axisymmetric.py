@@ -28,9 +28,9 @@ RESERVOIR = 8.0
 
 def test_planar_form_reproduces_von_mises_slot():
     # same iteration, planar stream function: slot of half-width 1 in a channel of half-width
-    # 8. Measured against von Mises 0.612877: -0.135 % (resolution 2), -0.074 % (1.4),
-    # -0.041 % (1), observed order 1.7 (the corner treatment dominates). Tolerance 0.5 % (the
-    # issue's target; 3.7x the measured error at resolution 2).
+    # 8. Measured against von Mises 0.612877: -0.118 % (resolution 2), -0.055 % (1.4),
+    # -0.028 % (1), observed order 2.1 / 2.0 (the corner treatment dominates). Tolerance
+    # 0.5 % (the target; 4.3x the measured error at resolution 2).
     sol = solve_axisymmetric(plane_wall_orifice(reservoir_ratio=RESERVOIR), resolution=2.0,
                              tolerance=1e-5, planar=True)
     exact = von_mises_slot_cc(1.0 / RESERVOIR)
@@ -38,7 +38,7 @@ def test_planar_form_reproduces_von_mises_slot():
 
 
 def test_axisymmetric_orifice_contraction():
-    # axisymmetric: Cc = 2 Psi. Measured 0.5887 (resolution 2), 0.5901 (1.4) in a reservoir
+    # axisymmetric: Cc = 2 Psi. Measured 0.5899 (resolution 2), 0.5908 (1.4) in a reservoir
     # of radius 8 (docs/cfd.md). No published value could be read from here, so this only
     # checks the ordering the literature reports (the axisymmetric jet contracts more than
     # the planar one: Garabedian 1956, Trefftz 1916) and a lower bound well below it.
@@ -54,8 +54,8 @@ def test_axisymmetric_borda_tube_momentum():
     # Borda's re-entrant tube: Cc = 1/2 for any tube cross-section (momentum theorem;
     # Batchelor, An Introduction to Fluid Dynamics, sec. 6.13; Milne-Thomson ch. XI); in a
     # reservoir of radius B the same balance gives 1/2 + Cc^2 (a + t)^2 / (2 B^2). Measured
-    # against it: -0.27 % (resolution 2), -0.18 % (1.4); +0.16 % against 1/2. Tolerance 0.5 %
-    # (the issue's; 1.9x the measured error).
+    # against it: -0.21 % (resolution 2), -0.15 % (1.4), -0.10 % (1); +0.22 % against 1/2.
+    # Tolerance 0.5 % (the issue's; 2.3x the measured error).
     sol = solve_axisymmetric(borda_tube(reservoir_ratio=RESERVOIR), resolution=2.0,
                              tolerance=1e-5, max_iterations=80)
     lip = 1.05
@@ -84,8 +84,7 @@ def _disk(h_over_d, w_over_d, land_over_d=0.05):
 def test_disk_small_lift_curtain_coefficient_tends_to_planar_sharp_edge_value():
     # as h/d -> 0 the gap entrance is locally planar: Cd_curtain = Q / (U pi d h) -> the
     # Kirchhoff value pi/(pi+2) (docs/interfaces.md). Overhang 20 h. Measured at the backend's
-    # resolution: -0.48 % (h = d/25), -0.19 % (d/50), -0.125 % (d/100); the floor is the
-    # mesh error of the planar check above (-0.135 % at the same resolution).
+    # resolution: -0.38 % (h = d/25), -0.073 % (d/50), -0.019 % (d/100).
     errors = []
     for h in (0.04, 0.01):
         result = solve(_disk(h, 1.0 + 40.0 * h))
@@ -96,11 +95,12 @@ def test_disk_small_lift_curtain_coefficient_tends_to_planar_sharp_edge_value():
 
 def test_disk_force_pressure_integral_matches_momentum_balance():
     # reed-face pressure integral vs the momentum balance of the domain (inlet pressure and
-    # momentum minus the axial momentum leaving the jet cut): measured 3e-4 relative at
-    # h = d/25; tolerance 2e-3 (the P2 gradient on the wall, resolution 2)
+    # momentum minus the axial momentum leaving the jet cut; the backend's A_fe): measured
+    # 8.8e-4 relative at h = d/25; tolerance 2e-3 (2.3x; the P2 gradient on the wall)
     result = solve(_disk(0.04, 2.6))
-    assert result.effective_force_area == pytest.approx(
-        result.info["force_area_momentum_m2"], rel=2e-3)
+    assert result.effective_force_area == result.info["force_area_momentum_m2"]
+    assert result.info["force_area_pressure_m2"] == pytest.approx(
+        result.effective_force_area, rel=2e-3)
     assert result.fields is not None
     assert {"stream_function", "speed_ratio", "pressure_coefficient"} <= set(
         result.fields.point_data)
@@ -108,10 +108,13 @@ def test_disk_force_pressure_integral_matches_momentum_balance():
 
 def test_disk_large_lift_port_limited_and_momentum_turned():
     # h = 2 d under a disk W = 10 d: the port jet is turned through 90 degrees, so
-    # A_ef -> A_port and A_fe -> 2 A_ef (momentum). Measured: Cd_port 0.99982; A_fe / A_ef
-    # 2.0062 from the pressure integral (2.0000 from the momentum balance). Tolerances
-    # 1e-3 and 1 % (the coarse stagnation region on the wide disk at the backend resolution).
+    # A_ef -> A_port and A_fe -> 2 A_ef (momentum). Measured: Cd_port 0.99982 (0.99982 at
+    # resolution 1 too); A_fe / A_ef 2.0000 from the momentum balance, 2.0031 from the
+    # pressure integral. Tolerances 1e-3 (5x) and 1 % (3x: the coarse stagnation region on
+    # the wide disk at the backend resolution).
     result = solve(_disk(2.0, 10.0))
     assert result.info["cd_port"] == pytest.approx(1.0, abs=1e-3)
     assert result.effective_force_area / result.effective_flow_area == pytest.approx(
-        2.0, rel=1e-2)
+        2.0, rel=1e-3)
+    assert result.info["force_area_pressure_m2"] / result.effective_flow_area == \
+        pytest.approx(2.0, rel=1e-2)

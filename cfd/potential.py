@@ -316,8 +316,8 @@ AXI_RESOLUTION = 2.0
 
 
 def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None = None,
-                               resolution: float | None = None, fields: bool = True
-                               ) -> SectionFlow:
+                               resolution: float | None = None, fields: bool = True,
+                               initial_lines: dict | None = None) -> SectionFlow:
     """3D ``A_ef = Q / U`` and ``A_fe = F / dp0`` of an axisymmetric reed section.
 
     ``A_fe`` is the reed force from the momentum balance of the domain: inlet pressure and
@@ -328,14 +328,21 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
     solution, but it samples the field up to the reed edge, where the edge's departure zone
     leaves the free-streamline condition unmet, so it depends on that zone at large lift
     (docs/cfd.md: up to 2 % at 0.4 d, where the momentum value moves by < 1e-4 with the mesh
-    and the zone).
+    and the zone). ``initial_lines``: first trial free streamlines (e.g. the ``curves`` of
+    an earlier result), instead of the problem's first guess.
     """
+    return _axisymmetric(section, tolerance=tolerance, resolution=resolution, fields=fields,
+                         initial_lines=initial_lines)[0]
+
+
+def _axisymmetric(section, *, tolerance, resolution, fields, initial_lines):
     from cfd.free_streamline_axi import reed_problem, solve_axisymmetric
 
     label = f" at lift {section.lift_m:.6g} m"
     sol = solve_axisymmetric(reed_problem(section), label=label,
                              tolerance=AXI_TOLERANCE if tolerance is None else tolerance,
-                             resolution=AXI_RESOLUTION if resolution is None else resolution)
+                             resolution=AXI_RESOLUTION if resolution is None else resolution,
+                             initial_lines=initial_lines)
     a_port = section.port_area
     a_ef = sol.flow_area  # U = 1 in the solver: Q / U
     pressure = sol.face_integral("b:reed", lambda q, ur, uz, nr, nz: 1.0 - q * q)
@@ -360,7 +367,7 @@ def solve_axisymmetric_section(section: FlowSection, *, tolerance: float | None 
     curves = {f"free_streamline_{side}": np.array(sol.lines[side]) for side in ("a", "b")} \
         if fields else {}
     return SectionFlow(effective_flow_area=a_ef, effective_force_area=a_fe,
-                       reynolds_number=None, fields=mesh, info=info, curves=curves)
+                       reynolds_number=None, fields=mesh, info=info, curves=curves), sol.lines
 
 
 def axisymmetric_field_mesh(sol):

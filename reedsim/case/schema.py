@@ -274,11 +274,12 @@ FLOW = [
        "pressure) or 'developed' (developed inflow in a long port passage); 'auto': 'plenum' "
        "for the openfoam backend, 'developed' for the others", "auto",
        ("auto", "plenum", "developed")),
-    _b("axisymmetric_potential", "the 'potential' backend on section 'axisymmetric' (also "
-       "the computed route's table when the backend is 'analytic'): true solves the "
-       "axisymmetric free streamline (trial-free-surface FEM, docs/cfd.md 'Axisymmetric free "
-       "streamline'; developed inlet only); false (default) solves the planar section and "
-       "applies the 2D -> 3D rule. Other backends ignore it", False),
+    Key("axisymmetric_potential", bool, REQUIRED, "the 'potential' backend on section "
+        "'axisymmetric' (also the computed route's table when the backend is 'analytic'): "
+        "true solves the axisymmetric free streamline (trial-free-surface FEM, docs/cfd.md "
+        "'Axisymmetric free streamline'; developed inlet only); false or absent solves the "
+        "planar section and applies the 2D -> 3D rule (the tables of before). Other backends "
+        "ignore it", optional=True),
 ]
 
 SOLVER = [

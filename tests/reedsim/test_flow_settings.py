@@ -96,3 +96,30 @@ def test_a_new_openfoam_mesh_generation_changes_the_flow_cache_key(monkeypatch):
     assert s.solver_version == f"v1912 mesh {of.MESH_VERSION}"
     monkeypatch.setattr(of, "MESH_VERSION", "other")
     assert flow_key(_settings("openfoam")) != flow_key(s)
+
+
+def _axisymmetric_potential_case(backend: str, value: str | None):
+    text = case_text()
+    head, sep, tail = text.partition("[suction_valve.flow]\n")
+    tail = tail.replace('backend = ', f'backend = "{backend}"\n#', 1)
+    extra = "" if value is None else f"axisymmetric_potential = {value}\n"
+    return casemod.from_text(head + sep + extra + tail)
+
+
+def test_axisymmetric_potential_is_opt_in_and_keeps_the_keys_of_before():
+    # [<valve>.flow] axisymmetric_potential (issue 11 item 6): absent or false, the potential
+    # table is the planar section + 2D -> 3D rule with the flow key and case hash of before
+    absent = _axisymmetric_potential_case("potential", None)
+    off = flow_settings(_axisymmetric_potential_case("potential", "false"), "suction",
+                        reed_width_m=0.009)
+    base = flow_settings(absent, "suction", reed_width_m=0.009)
+    assert not base.opt_in_section and "opt_in_section" not in base.key_parts()
+    assert flow_key(off) == flow_key(base)
+    on = flow_settings(_axisymmetric_potential_case("potential", "true"), "suction",
+                       reed_width_m=0.009)
+    assert on.opt_in_section and flow_key(on) != flow_key(base)
+    # other backends ignore it (their keys do not split)
+    ns = _axisymmetric_potential_case("navier_stokes", "true")
+    assert not flow_settings(ns, "suction", reed_width_m=0.009).opt_in_section
+    with pytest.raises(CaseError, match="axisymmetric_potential"):
+        _axisymmetric_potential_case("potential", '"yes"')

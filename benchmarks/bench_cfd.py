@@ -53,12 +53,40 @@ def _axisymmetric():
     cc_borda = 2.0 * borda.flow / 1.05**2
     return {
         "cpu_seconds_per_lift": cpu,
+        "default_tables": _axisymmetric_tables(),
         "load_average_1min": os.getloadavg()[0],
         "default_suction_valve": cd,
         "orifice_cc_reservoir_8": 2.0 * orifice.flow,
         "borda_cc_rel_error_vs_momentum": cc_borda / (0.5 + 0.5 * cc_borda**2 * (1.05 / 8.0)
                                                       ** 2) - 1.0,
     }
+
+
+def _axisymmetric_tables():
+    """Both default valves' whole tables on the axisymmetric section (flow_table with
+    ``opt_in_section``) against planar + 2D -> 3D rule: CPU seconds per lift (min of 2 table
+    solves), iterations, Cd and Cf per lift."""
+    out = {}
+    for valve, d, w, stop in (("suction", D, W, None), ("discharge", 4.5e-3, 6.5e-3, 1e-3)):
+        kw = dict(port_diameter_m=d, reed_width_m=w, seat_land_width_m=S, stop_lift_m=stop)
+        tables = []
+        cpu = _best(lambda kw=kw, tables=tables: tables.append(flow_table(
+            "potential", section="axisymmetric", opt_in_section=True, **kw)), repeats=2,
+            clock=time.process_time)
+        axi = tables[-1]
+        planar = flow_table("potential", section="planar", **kw)
+        out[valve] = {
+            "cpu_seconds_per_lift": cpu / (len(axi.lift_m) - 1),
+            "lift_mm": [round(x * 1e3, 4) for x in axi.lift_m[1:]],
+            "iterations": [row["iterations"] for row in axi.info],
+            "cd_axisymmetric": [round(x, 5) for x in axi.cd[1:]],
+            "cd_planar_rule": [round(x, 5) for x in planar.cd[1:]],
+            "cf_axisymmetric": [round(x, 5) for x in axi.cf[1:]],
+            "cf_axisymmetric_pressure_integral": [
+                round(row["force_area_pressure_m2"] / axi.port_area_m2, 5) for row in axi.info],
+            "cf_planar_rule": [round(x, 5) for x in planar.cf[1:]],
+        }
+    return out
 
 
 def main():

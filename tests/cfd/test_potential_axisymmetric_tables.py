@@ -98,3 +98,19 @@ def test_default_request_still_falls_back_to_planar():
     assert t.section == "planar" and any("2D -> 3D" in n for n in t.notes)
     assert t.effective_flow_area_m2[1] == pytest.approx(
         t.info[0]["cd_curtain_2d"] * math.pi * d * 1e-3, rel=1e-12)
+
+
+@pytest.mark.parametrize(("lift_over_d", "tolerance"), [(0.311, 1e-3)])
+def test_restart_from_the_converged_lines_reproduces_the_flow(lift_over_d, tolerance):
+    # the converged free streamlines, meshed afresh and iterated again, give the same flow:
+    # measured 3.6e-4 (h/d = 0.178), 1.8e-4 (0.267), 3.1e-4 (0.311). Tolerance 1e-3 (3x).
+    # (At 0.4 d the restart moves Cd by 6.4e-3: the jet height is weakly determined there,
+    # docs/cfd.md "Limits".)
+    d, w, _ = VALVES["suction"]
+    sec = flow_section("axisymmetric", lift_m=lift_over_d * d, port_diameter_m=d,
+                       reed_width_m=w, seat_land_width_m=LAND)
+    first = solve_axisymmetric_section(sec)
+    again = solve_axisymmetric_section(sec, initial_lines=first.curves and {
+        side: first.curves[f"free_streamline_{side}"] for side in ("a", "b")})
+    assert again.info["cd_port"] == pytest.approx(first.info["cd_port"], rel=tolerance)
+    assert again.info["cf"] == pytest.approx(first.info["cf"], rel=tolerance)

@@ -3,8 +3,8 @@
 Steady, incompressible, inviscid, irrotational flow in the meridian half-plane ``(r, z)``.
 The Stokes stream function ``psi`` (``u_r = -(1/r) dpsi/dz``, ``u_z = (1/r) dpsi/dr``, volume
 flow ``2 pi`` per unit of ``psi``) solves ``div((1/r) grad psi) = 0`` (``E^2 psi = 0``). It is
-discretised with P2 triangles (scikit-fem) on the trial domain, meshed by gmsh
-(:func:`cfd.navier_stokes_mesh.mesh_polygon`) at every iteration.
+discretised with P2 triangles (scikit-fem) on the trial domain, meshed by gmsh once and then
+morphed onto each new position of the free streamlines (:mod:`cfd.free_streamline_axi_mesh`).
 
 Boundaries (``U = sqrt(2 dp0 / rho)`` is scaled to 1, ``Psi`` is the unknown flow):
 
@@ -20,14 +20,23 @@ Boundaries (``U = sqrt(2 dp0 / rho)`` is scaled to 1, ``Psi`` is the unknown flo
 Trial-free-surface iteration (the "Neumann trial" form, Garabedian's kinematic correction):
 the dynamic condition is imposed on the trial free streamlines (``dpsi/dn = +-r U``, a natural
 boundary term ``+-U int v ds``), the field is the sum ``psi_0 + Psi psi_1`` of two solves with
-one LU factorisation, and every free-streamline node then moves along its outward normal by
-``dn = (psi_target - psi) / (dpsi/dn)``, so that it lies on the streamline it should be. This
-alone does not fix the angle at which a free streamline leaves its corner (the discrete problem
-accepts any angle), so the nodes within ``rho_c`` of each corner follow the asymptotic
-tangential departure ``y = c rho^(3/2)`` (Levi-Civita: the free streamline leaves a sharp edge
-tangent to the wall with curvature ``~ rho^(-1/2)``), ``c`` set by the first free node, and
-``Psi`` is the value that puts those near-corner nodes on their streamline (least squares).
-The iteration stops when every free node is on its streamline to ``tolerance * Psi``.
+one LU factorisation, and every free-streamline node then moves by
+``dn = (psi_target - psi) / (dpsi/dn)`` normal to the line, so that it lies on the streamline
+it should be. A node moves along a fixed *spine* (the line's normal where it was meshed), so
+nodes do not slide along the line and it cannot fold back (a move that would still fold it,
+in a tight bend, moves along the current normals and re-bases the line). This alone does not
+fix the angle at which a free streamline leaves its corner (the discrete problem accepts any
+angle), so the nodes of a *departure zone* at each corner follow the asymptotic tangential
+departure ``y = c rho^(3/2)`` off the wall's tangent line (Levi-Civita: the free streamline
+leaves a sharp edge tangent to the wall with curvature ``~ rho^(-1/2)``), ``c`` set by the
+first node after the zone. At side A's corner (the port edge, where the flow separates first)
+the zone is about 1.5 corner cells and ``Psi`` is the value that puts its nodes on
+``psi = Psi`` (least squares). At side B's corner (the reed edge) the zone is a fixed
+``edge_zone`` fraction of the jet scale: with one ``Psi`` for two corners the height of the
+radial jet is set only by the reed-edge condition, which the kinematic correction does not
+see, and a zone of a few cells let the jet drift until the upper free streamline curled back
+under the reed (h/d >= 0.27 over the default suction reed). The iteration stops when every
+free node outside the zones is on its streamline to ``tolerance * Psi``.
 
 References: Garabedian, "Calculation of axially symmetric cavities and jets", Pacific J. Math.
 6 (1956) 611-684; Southwell & Vaisey, Phil. Trans. R. Soc. A 240 (1946) 117-161 (relaxation

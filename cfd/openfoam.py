@@ -110,8 +110,23 @@ AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.12}
 #: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
 #: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no
 #: drift): the mean is then as good as after max_iterations, at half the cost (session 5;
-#: before, such lifts always ran max_iterations)
-AVERAGE_AFTER = 1000
+#: before, such lifts always ran max_iterations). 800 since session 6 (was 1000): on the
+#: default table's lifts 0.089 d, 0.222 d and 0.356 d (2000 / 1500 iterations run) the
+#: monitor's rule stops at 800 / 867 / 800 with window means within 2.9e-4 / 9.7e-4 / 2.3e-4
+#: (flux) and 2.1e-4 / 4.2e-5 / 1.3e-3 (reed force) of the mean of iterations 1000 to the end
+#: (at 1000: 6.7e-4 / 1.3e-5 / 3.6e-4 and 7.4e-4 / 7.5e-4 / 4.7e-4), all inside the steady
+#: tolerance the drift check certifies; at 700 the 0.356 d force mean was 2.6e-3 off, at 600
+#: 4.0e-3 (docs/cfd.md, "Limits (openfoam)")
+AVERAGE_AFTER = 800
+#: glibc malloc tuning of the solver process (session 6, issue 11): OpenFOAM allocates and frees
+#: its field temporaries every iteration; on the ~5000-cell meshes a tensor field is ~0.4 MB,
+#: above glibc's mmap threshold, so each one was mapped, page-faulted and unmapped again (12 %
+#: of the solver CPU was kernel time). Keeping such blocks on the heap (no mmap below 256 MB,
+#: no trim below 512 MB, 64 MB top pad) gives bit-identical results (the same arithmetic) and
+#: cut the solver CPU of one 200-iteration lift from 8.15 to 6.6 s (docs/cfd.md, "Benchmark").
+#: An engineer's own MALLOC_* variables win (setdefault).
+MALLOC_ENVIRONMENT = {"MALLOC_MMAP_THRESHOLD_": "268435456",
+                      "MALLOC_TRIM_THRESHOLD_": "536870912", "MALLOC_TOP_PAD_": "67108864"}
 INSTALL_HINT = ("install it with `apt-get install openfoam` (Debian/Ubuntu package, v1912), "
                 "or use a backend that needs no OpenFOAM: 'potential' or 'navier_stokes'")
 _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912",
@@ -121,6 +136,9 @@ _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912"
 _RESIDUAL = re.compile(r"Solving for (\w+), Initial residual = ([-+.\deE]+)")
 _TIME = re.compile(r"^Time = (\d+)")
 _INTEGRAL = re.compile(r"^\s+(?:sum|areaIntegrate)\((\w+)\) of \w+ = ([-+.\deE]+)")
+#: recorded every iteration but not part of the convergence decision: the developed inlet's
+#: seat-plane pressure (cfd.openfoam_case.SEAT_WEIGHT)
+_SEAT = re.compile(r"^\s+weightedSum\(\w+\) of p = ([-+.\deE]+)")
 
 
 @dataclass(frozen=True)
@@ -135,6 +153,8 @@ class OpenFoamInstall:
         env = dict(os.environ)
         env["WM_PROJECT_DIR"] = self.project_dir
         env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        for name, value in MALLOC_ENVIRONMENT.items():
+            env.setdefault(name, value)
         return env
 
 
@@ -344,8 +364,9 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     started = time.perf_counter()
     mesh = build_mesh(section, scale, mesh_level, mesher)
     laminar = turbulence == "laminar"
-    profile = None
+    profile = seat_weights = None
     if inlet == "developed":
+        seat_weights = seat_plane_weights(mesh, section, scale)
         half = section.port_width_m / 2.0 / scale
         profile = inlet_profile(mesh.face_centres("inlet")[:, 0], half, kind=section.kind,
                                 laminar=laminar)
@@ -357,7 +378,7 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
         settings = CaseSettings(inlet=inlet, turbulence=turbulence, viscosity=1.0 / re_,
                                 max_iterations=int(max_iterations),
                                 residual_targets=_targets(turbulence), inlet_velocity=profile,
-                                relaxation=relaxation)
+                                relaxation=relaxation, seat_weights=seat_weights)
         case = Path(tempfile.mkdtemp(prefix=f"reedsim-openfoam-h{section.lift_m:.4g}-",
                                      dir=parent))
         write_polymesh(mesh, case)
@@ -389,13 +410,17 @@ def solve(section, *, reynolds_number: float | None = None, turbulence: str = "k
     for _, other, _ in attempts:  # the chosen attempt settled or averages: the others are moot
         if other != case:
             shutil.rmtree(other, ignore_errors=True)
-    result = read_results(case, mesh, section, scale, inlet=inlet, rans=not laminar)
-    if not record["converged"]:  # a bounded limit cycle: its mean over the window
-        result = _window_mean(result, record)
+    # a settled run: the integrals of the decision iteration; a bounded limit cycle: their
+    # means over the averaging window ending there
+    values = record["last_value"] if record["converged"] else record["average_mean"]
+    result = read_results(case, mesh, section, scale, inlet=inlet, rans=not laminar,
+                          values=values)
     elapsed = time.perf_counter() - started
     info = {"backend": BACKEND, "openfoam_version": install.version, "turbulence": turbulence,
             "inlet": inlet, "mesh_level": mesh_level, "mesher": mesher, "cells": mesh.n_cells,
             "iterations": record["iterations"], "residuals": record["residuals"],
+            "values_at_iteration": record["values_at"],
+            "iterations_after_decision": record["iterations_after_decision"],
             "integral_spread": record["integral_spread"],
             "solver_cpu_time_s": record["solver_cpu_time_s"],
             "residual_targets": settings.residual_targets, "wall_time_s": round(elapsed, 2),
@@ -440,18 +465,6 @@ def _settled_or_averaged(attempts):
 
     best = min(attempts, key=lambda a: worst(a[2]))
     return best if worst(best[2]) <= 1.0 else None
-
-
-def _window_mean(result: dict, record: dict) -> dict:
-    """A_ef and A_fe of the last iteration scaled to the mean of the inlet flux and the reed
-    force over the averaging window (both are linear in the integrals the log prints)."""
-    means, last = record["average_mean"], record["last_value"]
-    a_ef = result["a_ef"] * means["inlet"] / last["inlet"]
-    a_fe = result["a_fe"] * (means["reed"] / last["reed"] if "reed" in means else 1.0)
-    info = dict(result["info"], cd_port=result["info"]["cd_port"] * a_ef / result["a_ef"])
-    if result["a_fe"] != 0.0:
-        info["cf_port"] = info["cf_port"] * a_fe / result["a_fe"]
-    return {**result, "a_ef": a_ef, "a_fe": a_fe, "info": info}
 
 
 def _targets(turbulence: str) -> dict:
@@ -522,6 +535,13 @@ class ResidualMonitor:
         self.current: dict = {}
         self.last: dict = {}
         self.integrals: dict = {}  # name -> list of values, one per iteration
+        self.recorded: dict = {}  # name -> values, one per iteration, not in the decision
+        #: the iteration of each value of integrals (the "Time = N" block it was printed in)
+        self.value_iterations: list = []
+        #: the state when the monitor decided (converged or averaged): the number of
+        #: integral values then, the residuals, the spreads; the reported values come from
+        #: these iterations only, not from the ones the solver runs until it stops
+        self.decision: dict | None = None
         self.iteration = 0
         self.spread: dict = {}
         self.converged_at: int | None = None
@@ -546,6 +566,8 @@ class ResidualMonitor:
             if v:
                 values = self.integrals.setdefault(v.group(1), [])
                 values.append(float(v.group(2)))
+                if len(values) > len(self.value_iterations):
+                    self.value_iterations.append(self.iteration)
                 start = max(abs(x) for x in values[:10])
                 if not math.isfinite(values[-1]) or (
                         start > 0.0 and abs(values[-1]) > DIVERGENCE_FACTOR * start):
@@ -553,6 +575,10 @@ class ResidualMonitor:
             elif line.startswith("ExecutionTime"):
                 self.cpu_time_s = float(line.split()[2])
                 self._close()
+            else:
+                s = _SEAT.match(line)
+                if s:
+                    self.recorded.setdefault("seat", []).append(float(s.group(1)))
         return self.converged_at is not None or self.averaged_at is not None
 
     def _close(self):
@@ -569,6 +595,9 @@ class ResidualMonitor:
         if (self.converged_at is None and self.averaged_at is None and self.average_after
                 and self.iteration >= self.average_after and self._steady_mean()):
             self.averaged_at = self.iteration
+        if self.decision is None and (self.converged_at or self.averaged_at):
+            self.decision = {"count": min(len(v) for v in self.integrals.values()),
+                             "residuals": dict(self.last), "spread": dict(self.spread)}
 
     def _steady_mean(self) -> bool:
         """A bounded limit cycle about a fixed mean over the last AVERAGE_WINDOW iterations
@@ -598,17 +627,30 @@ class ResidualMonitor:
         return True
 
     def record(self) -> dict:
+        """The run's record, from the iterations up to the decision (converged or averaged;
+        without one, all iterations run): the values, means, spreads and residuals do not
+        depend on how many iterations the solver ran after it (the stop is asynchronous, so
+        that number depends on the machine's load); only ``solver_cpu_time_s`` and
+        ``iterations_after_decision`` are about the whole run."""
         self._close()
-        window = {name: values[-AVERAGE_WINDOW:] for name, values in self.integrals.items()}
-        return {"iterations": self.converged_at if self.converged_at else self.iteration,
-                "iterations_run": min((len(v) for v in self.integrals.values()), default=0),
-                "average_mean": {k: float(np.mean(v)) for k, v in window.items()},
-                "average_spread": {k: float(f"{_spread(v):.3g}") for k, v in window.items()},
-                "average_drift": {k: float(f"{_drift(v):.3g}") for k, v in window.items()},
-                "last_value": {k: v[-1] for k, v in window.items()},
-                "residuals": self.last, "converged": self.converged_at is not None,
+        count = min((len(v) for v in self.integrals.values()), default=0)
+        decided = self.decision or {"count": count, "residuals": self.last,
+                                    "spread": self.spread}
+        k = decided["count"]
+        window = {name: values[:k][-AVERAGE_WINDOW:] for name, values in self.integrals.items()}
+        recorded = {name: values[:k][-AVERAGE_WINDOW:] for name, values in self.recorded.items()
+                    if values[:k]}
+        return {"iterations": self.converged_at or self.averaged_at or self.iteration,
+                "iterations_run": k,
+                "iterations_after_decision": count - k,
+                "values_at": self.value_iterations[k - 1] if k else 0,
+                "average_mean": {n: float(np.mean(v)) for n, v in (window | recorded).items()},
+                "average_spread": {n: float(f"{_spread(v):.3g}") for n, v in window.items()},
+                "average_drift": {n: float(f"{_drift(v):.3g}") for n, v in window.items()},
+                "last_value": {n: v[-1] for n, v in (window | recorded).items()},
+                "residuals": decided["residuals"], "converged": self.converged_at is not None,
                 "averaged_at": self.averaged_at,
-                "integral_spread": {k: float(f"{v:.3g}") for k, v in self.spread.items()},
+                "integral_spread": {n: float(f"{v:.3g}") for n, v in decided["spread"].items()},
                 "solver_cpu_time_s": self.cpu_time_s}
 
 
@@ -640,19 +682,23 @@ def _tail(path: Path, n: int = 25) -> str:
 # ---------------------------------------------------------------------------------------------
 
 
-def read_results(case: Path, mesh, section, scale: float, *, inlet: str, rans: bool) -> dict:
-    """A_ef, A_fe (registry units) and diagnostics from the last time directory."""
-    time_dir = max((p for p in case.iterdir() if p.is_dir() and _is_number(p.name)
-                    and float(p.name) > 0), key=lambda p: float(p.name))
-    p = read_internal_scalar(time_dir / "p", mesh.n_cells)
-    phi_in = read_patch_scalar(time_dir / "phi", "inlet", len(mesh.patch_faces("inlet")))
+def read_results(case: Path, mesh, section, scale: float, *, inlet: str, rans: bool,
+                 values: dict) -> dict:
+    """A_ef, A_fe (registry units) and diagnostics from the log's integrals ``values``:
+    ``"inlet"`` the inlet flux (``sum(inlet) of phi``), ``"reed"`` the reed pressure force
+    (``areaIntegrate(reed) of p``: the reed faces are horizontal with their normal along +z, so
+    it is the axial force, the owner-cell pressure times the face area), and for a developed
+    inlet ``"seat"`` the seat-plane pressure (the linear functional ``seat_plane_weights``
+    printed as ``weightedSum(region0) of p``), each at the decision iteration or averaged
+    over the decision window (``ResidualMonitor.record``). The fields the solver wrote when
+    it stopped (some iterations later, depending on load) serve only y+."""
     factor = mesh.sector_factor
-    q = -float(np.sum(phi_in)) * factor  # inflow is negative flux through the inlet
+    q = -float(values["inlet"]) * factor  # inflow is negative flux through the inlet
     if inlet == "plenum":
         dp0 = P0
         seat_pressure = None
     else:
-        seat_pressure = seat_plane_pressure(mesh, p, section, scale)
+        seat_pressure = float(values["seat"])
         u_port = q / (section_port_area(section, scale))
         dp0 = seat_pressure + 0.5 * u_port**2
     if not dp0 > 0.0:
@@ -660,8 +706,12 @@ def read_results(case: Path, mesh, section, scale: float, *, inlet: str, rans: b
                                    f"<= 0 (case {case})")
     force = 0.0
     if "reed" in mesh.patches:
-        sz = mesh.face_area_vectors("reed")[:, 2]
-        force = float(np.sum(p[mesh.patch_owner("reed")] * sz)) * factor
+        a = mesh.face_area_vectors("reed")
+        if np.any(np.abs(np.linalg.norm(a, axis=1) - a[:, 2]) > 1e-9 * np.abs(a[:, 2]).max()):
+            raise FlowError(f"openfoam, section {section.name!r}: the reed faces are not all "
+                            "horizontal with their normal along +z (the log's areaIntegrate "
+                            "of p would not be the axial force)")
+        force = float(values["reed"]) * factor
     a_ef = q / math.sqrt(2.0 * dp0)
     a_fe = force / dp0
     if section.kind == "planar":  # the half-section per unit depth -> full section
@@ -685,8 +735,13 @@ def section_port_area(section, scale: float) -> float:
     return section.port_width_m / scale / 2.0
 
 
-def seat_plane_pressure(mesh, p, section, scale) -> float:
-    """Section-mean pressure of the developed passage, fitted linearly in z, at z = 0."""
+def seat_plane_weights(mesh, section, scale) -> np.ndarray:
+    """Cell weights ``w`` with ``w . p`` = the section-mean pressure of the developed passage,
+    fitted linearly in ``z`` and evaluated at ``z = 0``: eight bins from half a diameter above
+    the inlet to one diameter below the seat, each bin's area-weighted mean pressure (axisym-
+    metric: weighted by the radius too), an unweighted least-squares line through the bins;
+    its intercept is linear in the bin means, hence in the cell pressures. Written into the
+    case so the solver prints the seat pressure every iteration (cfd.openfoam_case)."""
     v = np.asarray(section.vertices_m) / scale
     z_inlet = float(min(v[[i, (i + 1) % len(v)], 1].min() for i in section.edges_tagged("inlet")))
     half = section.port_width_m / 2.0 / scale
@@ -694,14 +749,25 @@ def seat_plane_pressure(mesh, p, section, scale) -> float:
     x, z = mesh.cell_centres_2d[:, 0], mesh.cell_centres_2d[:, 1]
     w = mesh.cell_areas_2d * (x if section.kind == "axisymmetric" else 1.0)
     edges = np.linspace(lo, hi, 9)
-    zc, pc = [], []
+    bins, zc = [], []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         sel = (z >= a) & (z < b) & (x < half)
         if np.any(sel):
+            bins.append(np.where(sel, w, 0.0) / np.sum(w[sel]))
             zc.append(np.sum(w[sel] * z[sel]) / np.sum(w[sel]))
-            pc.append(np.sum(w[sel] * p[sel]) / np.sum(w[sel]))
-    slope, intercept = np.polyfit(zc, pc, 1)
-    return float(intercept)
+    if len(bins) < 2:
+        raise FlowError(f"openfoam, section {section.name!r}: fewer than two cell bins in the "
+                        "developed passage to fit the seat-plane pressure")
+    zc = np.asarray(zc)
+    n, sz, szz = len(zc), zc.sum(), float(np.sum(zc * zc))
+    lam = (szz - zc * sz) / (n * szz - sz * sz)  # intercept = sum(lam * bin means)
+    return np.sum(lam[:, None] * np.asarray(bins), axis=0)
+
+
+def seat_plane_pressure(mesh, p, section, scale) -> float:
+    """Section-mean pressure of the developed passage, fitted linearly in z, at z = 0
+    (``seat_plane_weights`` applied to the cell pressures ``p``)."""
+    return float(seat_plane_weights(mesh, section, scale) @ np.asarray(p, dtype=float))
 
 
 def read_y_plus(case: Path) -> dict:
@@ -716,14 +782,6 @@ def read_y_plus(case: Path) -> dict:
                 out[parts[1]] = {"min": float(parts[2]), "max": float(parts[3]),
                                  "mean": float(parts[4])}
     return out
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _list_after(text: str, start: int, kind: str, n: int) -> np.ndarray:

@@ -68,6 +68,15 @@ class CaseSettings:
     residual_targets: dict  # field -> initial-residual target
     inlet_velocity: np.ndarray | None = None  # (n_inlet_faces,) axial velocity, developed
     relaxation: dict | None = None  # {"U": .., "turbulence": ..} over SOLUTION's
+    #: (n_cells,) weights of the developed inlet's seat-plane pressure, a linear functional of
+    #: the cell pressures (cfd.openfoam.seat_plane_weights); written as the field SEAT_WEIGHT
+    #: and printed every iteration (``weightedSum(region0) of p``), so the seat pressure of any
+    #: iteration is in the log, not only that of the written fields
+    seat_weights: np.ndarray | None = None
+
+
+#: the cell-weight field of the seat-plane pressure (read by a readFields function object)
+SEAT_WEIGHT = "seatWeight"
 
 
 def ambient_turbulence(viscosity: float) -> tuple[float, float]:
@@ -89,6 +98,14 @@ def write_case(case_dir: Path, mesh: FoamMesh, settings: CaseSettings) -> None:
            + _field("[0 1 -1 0 0 0 0]", "uniform (0 0 0)", _u_bcs(patches, settings)))
     _write(case_dir / "0" / "p", foam_header("volScalarField", "p", "0")
            + _field("[0 2 -2 0 0 0 0]", "uniform 0", _p_bcs(patches, settings)))
+    if settings.seat_weights is not None:
+        w = np.asarray(settings.seat_weights, dtype=float)
+        if w.shape != (mesh.n_cells,):
+            raise ValueError(f"seat_weights: {w.shape} values for {mesh.n_cells} cells")
+        values = "\n".join(repr(float(x)) for x in w)
+        _write(case_dir / "0" / SEAT_WEIGHT, foam_header("volScalarField", SEAT_WEIGHT, "0")
+               + _field("[0 0 0 0 0 0 0]", f"nonuniform List<scalar> {len(w)}\n(\n{values}\n)",
+                        _patch_bcs(patches, lambda name: "type calculated;\nvalue uniform 0;")))
     if rans:
         for name, dims, value, bcs in turbulence_fields(settings, patches):
             _write(case_dir / "0" / name, foam_header("volScalarField", name, "0")
@@ -101,7 +118,8 @@ def write_case(case_dir: Path, mesh: FoamMesh, settings: CaseSettings) -> None:
              "    turbulence on;\n    printCoeffs off;\n}\n")
     _write(case_dir / "constant" / "turbulenceProperties",
            foam_header("dictionary", "turbulenceProperties", "constant") + model)
-    _write(case_dir / "system" / "controlDict", _control_dict(settings, patches, rans))
+    _write(case_dir / "system" / "controlDict",
+           _control_dict(settings, patches, rans, seat=settings.seat_weights is not None))
     _write(case_dir / "system" / "fvSchemes", _fv_schemes(settings.turbulence))
     _write(case_dir / "system" / "fvSolution", _fv_solution(settings, rans))
 
@@ -232,10 +250,21 @@ def stop_now(case_dir: Path) -> None:
     tmp.replace(path)
 
 
-def _control_dict(settings, patches, rans):
+def _control_dict(settings, patches, rans, *, seat=False):
     n = int(settings.max_iterations)
     walls = " ".join(p for p in patches if p in WALL_TAGS)
-    fo = _integral("inletFlux", "inlet", "sum", "phi")
+    fo = ""
+    if seat:  # the seat-plane pressure, sum(seatWeight * p) over the cells, every iteration
+        fo += ("    seatWeightRead\n    {\n        type readFields;\n"
+               '        libs ("libfieldFunctionObjects.so");\n'
+               f"        fields ({SEAT_WEIGHT});\n    }}\n"
+               "    seatPressure\n    {\n        type volFieldValue;\n"
+               '        libs ("libfieldFunctionObjects.so");\n'
+               "        writeControl timeStep;\n        writeInterval 1;\n        log true;\n"
+               "        writeFields false;\n        regionType all;\n"
+               f"        operation weightedSum;\n        weightField {SEAT_WEIGHT};\n"
+               "        fields (p);\n    }\n")
+    fo += _integral("inletFlux", "inlet", "sum", "phi")
     if "reed" in patches:
         fo += _integral("reedForce", "reed", "areaIntegrate", "p")
     if rans:

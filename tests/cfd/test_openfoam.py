@@ -214,7 +214,7 @@ def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     by 12 % ((max - min) / mean) and the mean does not drift; the stored areas are the window
     means (a sine of amplitude a about 1 averages to 1 within a / 10 over 500 iterations of
     period 44)."""
-    from cfd.openfoam import AVERAGE_TOLERANCE, _settled_or_averaged, _window_mean
+    from cfd.openfoam import AVERAGE_TOLERANCE, _settled_or_averaged
 
     assert AVERAGE_TOLERANCE == {"inlet": 0.04, "reed": 0.12}
     small, wide = _cycling_record(0.016, 0.06), _cycling_record(0.04, 0.06)
@@ -229,19 +229,17 @@ def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     assert _settled_or_averaged([(None, "d", _cycling_record(0.016, 0.13))]) is None
     drifting = dict(small, average_drift={"inlet": 3e-3, "reed": 0.0})
     assert _settled_or_averaged([(None, "c", drifting)]) is None
-    result = {"a_ef": 1.0, "a_fe": 2.0, "info": {"cd_port": 1.0, "cf_port": 2.0}}
-    mean = _window_mean(result, small)
-    last = small["last_value"]
-    assert mean["a_ef"] == pytest.approx(small["average_mean"]["inlet"] / last["inlet"],
-                                         rel=1e-12)
-    assert mean["a_fe"] == pytest.approx(2.0 * small["average_mean"]["reed"] / last["reed"],
-                                         rel=1e-12)
-    assert mean["info"]["cd_port"] == pytest.approx(mean["a_ef"], rel=1e-12)
+    # the stored values are the means over the window (solve passes them to read_results)
+    n = np.arange(1, 701)
+    for name, centre, amp in (("inlet", -1.0, -0.016), ("reed", 2.0, 0.06)):
+        window = centre + amp * np.sin(n / 7.0)
+        assert small["average_mean"][name] == pytest.approx(window[-500:].mean(), rel=1e-12)
     assert small["average_mean"]["inlet"] == pytest.approx(-1.0, abs=1.6e-3)
 
 
 def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not():
-    """AVERAGE_AFTER (session 5): a run that has not settled by iteration 1000 stops there
+    """AVERAGE_AFTER (session 5; 800 since session 6, was 1000): a run that has not settled
+    by iteration 800 stops there
     when its last 500 iterations swing within AVERAGE_TOLERANCE about a fixed mean (the two
     halves' means agree to the steady tolerance); a swing on a drift runs on."""
     from cfd.openfoam import AVERAGE_AFTER, ResidualMonitor
@@ -260,13 +258,137 @@ def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not
         return stopped, m.record()
 
     stopped, record = monitor(0.0)
-    assert AVERAGE_AFTER == 1000
+    assert AVERAGE_AFTER == 800
     assert stopped and record["averaged_at"] == AVERAGE_AFTER and not record["converged"]
     stopped, record = monitor(2e-5)  # 0.5 % drift between the halves of the window
     assert not stopped and record["averaged_at"] is None
 
 
+def _converging_log(settle_at, jump_at, *, flux_after=-2.0):
+    """A log whose flux settles at ``settle_at`` and jumps to ``flux_after`` at ``jump_at``
+    (what a solver prints between the monitor's decision and its stop must not count)."""
+    lines = []
+    for n in range(1, 1000):
+        flux = -1.0 - (0.05 * math.sin(n) if n < settle_at else 0.0)
+        flux = flux_after if n >= jump_at else flux
+        lines += [f"Time = {n}",
+                  "smoothSolver:  Solving for Ux, Initial residual = 1e-4, Final residual = 1e-6",
+                  "smoothSolver:  Solving for Uz, Initial residual = 1e-4, Final residual = 1e-6",
+                  "GAMG:  Solving for p, Initial residual = 1e-6, Final residual = 1e-8",
+                  "ExecutionTime = 1 s  ClockTime = 1 s", "",
+                  f"    sum(inlet) of phi = {flux!r}", f"    weightedSum(region0) of p = {n!r}"]
+    return lines
+
+
+def test_the_record_ends_at_the_decision_whatever_the_solver_ran_after_it():
+    """Deterministic values (issue 11, session 6): the monitor decides (here: converged), the
+    solver is asked to stop and runs on for a load-dependent number of iterations; the record
+    (values, means, spreads, residuals) comes from the iterations up to the decision only, and
+    reading the log in other chunk sizes changes nothing. OpenFOAM prints an iteration's
+    integrals after its ExecutionTime line: the decision at iteration N (its residuals) closes
+    the window at the integrals of iteration N - 1."""
+    from cfd.openfoam import ResidualMonitor
+
+    lines = _converging_log(150, 270)
+    records = []
+    for stop_after, chunk in ((5, 1 << 20), (60, 7), (300, 4096)):
+        monitor = ResidualMonitor({"U": 1e-2, "p": 1e-4}, window=100, tolerance=1e-4)
+        text = "\n".join(lines) + "\n"
+        decided_at = None
+        for i in range(0, len(text), chunk):
+            if monitor.feed(text[i:i + chunk]) and decided_at is None:
+                decided_at = monitor.iteration
+            if decided_at is not None and monitor.iteration >= decided_at + stop_after:
+                break
+        records.append(monitor.record())
+    first = records[0]
+    assert first["converged"] and first["iterations"] == 250 and first["values_at"] == 249
+    assert first["last_value"] == {"inlet": -1.0, "seat": 249.0}
+    # the three runs read 5, 60 and 300+ iterations past the decision (two saw the jump)
+    assert len({r["iterations_after_decision"] for r in records}) == 3
+    for other in records[1:]:
+        assert {k: v for k, v in other.items() if k != "iterations_after_decision"} == \
+            {k: v for k, v in first.items() if k != "iterations_after_decision"}
+
+
+def test_seat_plane_weights_are_the_linear_fit_of_the_section_means():
+    """The developed inlet's seat pressure as a cell-weight functional (printed by OpenFOAM
+    every iteration) equals the documented recipe: eight z-bins of the passage, their
+    area(x radius)-weighted mean pressures, a least-squares line, its value at z = 0 (numpy's
+    polyfit on the same bins, for a random pressure field; exact up to rounding)."""
+    from cfd.openfoam import build_mesh, reference_length_m, seat_plane_weights
+
+    for kind in ("axisymmetric", "planar"):
+        sec = _reed(0.1, kind)
+        scale = reference_length_m(sec)
+        mesh = build_mesh(sec, scale, 0)
+        p = np.random.default_rng(1).normal(size=mesh.n_cells)
+        v = np.asarray(sec.vertices_m) / scale
+        z_inlet = min(v[[i, (i + 1) % len(v)], 1].min() for i in sec.edges_tagged("inlet"))
+        x, z = mesh.cell_centres_2d[:, 0], mesh.cell_centres_2d[:, 1]
+        w = mesh.cell_areas_2d * (x if kind == "axisymmetric" else 1.0)
+        edges = np.linspace(z_inlet + 0.5, -1.0, 9)
+        zc, pc = [], []
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            sel = (z >= a) & (z < b) & (x < sec.port_width_m / 2.0 / scale)
+            if not np.any(sel):  # a bin without cell centres (coarse level) is left out
+                continue
+            zc.append(np.sum(w[sel] * z[sel]) / np.sum(w[sel]))
+            pc.append(np.sum(w[sel] * p[sel]) / np.sum(w[sel]))
+        expected = np.polyfit(zc, pc, 1)[1]
+        assert seat_plane_weights(mesh, sec, scale) @ p == pytest.approx(expected, rel=1e-10,
+                                                                         abs=1e-12)
+
+
 # ------------------------------------------------------------------ OpenFOAM runs
+
+
+@pytest.mark.parametrize(("kind", "inlet", "turbulence"), [
+    ("axisymmetric", "developed", "laminar"), ("planar", "developed", "laminar"),
+    ("axisymmetric", "plenum", "kOmegaSST")])
+def test_the_log_integrals_are_the_written_fields(tmp_path, kind, inlet, turbulence):
+    """The reported areas come from the integrals OpenFOAM prints every iteration (inlet
+    flux, reed force, the developed inlet's seat pressure), not from the fields written at
+    the (load-dependent) stop: at a written iteration they equal the sums over the fields
+    (flux of the inlet faces; owner-cell pressure times the z area of the reed faces;
+    seat_plane_pressure of the cell pressures). Both are printed with 12 significant digits:
+    measured agreement 3.6e-12 at most (session 6), bound 3e-11."""
+    require_openfoam()
+    from cfd.openfoam import (
+        ResidualMonitor,
+        build_mesh,
+        read_internal_scalar,
+        read_patch_scalar,
+        reference_length_m,
+        seat_plane_pressure,
+        solve,
+    )
+
+    sec = flow_section(kind, lift_m=0.1 * D, port_diameter_m=D, reed_width_m=W,
+                       seat_land_width_m=S)
+    laminar = turbulence == "laminar"
+    result = None
+    try:  # 30 iterations: neither converges nor averages (raises, keeps the cases)
+        result = solve(sec, reynolds_number=100.0 if laminar else 4e4, turbulence=turbulence,
+                       inlet=inlet, max_iterations=30, work_dir=tmp_path, keep_case=True)
+    except FlowConvergenceError:
+        pass
+    case = result.info["case_dir"] if result else next(tmp_path.glob("reedsim-openfoam-*"))
+    case = Path(case)
+    monitor = ResidualMonitor({"U": 1.0})
+    monitor.feed((case / "log.simpleFoam").read_text())
+    record = monitor.record()
+    assert record["values_at"] == 30
+    scale = reference_length_m(sec)
+    mesh = build_mesh(sec, scale, 1)
+    p = read_internal_scalar(case / "30" / "p", mesh.n_cells)
+    phi = read_patch_scalar(case / "30" / "phi", "inlet", len(mesh.patch_faces("inlet")))
+    fields = {"inlet": float(np.sum(phi)), "reed": float(np.sum(
+        p[mesh.patch_owner("reed")] * mesh.face_area_vectors("reed")[:, 2]))}
+    if inlet == "developed":
+        fields["seat"] = seat_plane_pressure(mesh, p, sec, scale)
+    for name, value in fields.items():
+        assert record["last_value"][name] == pytest.approx(value, rel=3e-11)
 
 
 def test_unconverged_run_raises_naming_the_lift_and_keeps_the_case(tmp_path):
@@ -294,13 +416,17 @@ def test_table_in_parallel_matches_a_single_solve_and_keeps_the_record():
                        lifts_m=lifts, section="axisymmetric", reynolds_number=100.0,
                        turbulence="laminar", inlet="developed", workers=2)
     single = solve(_reed(0.1), reynolds_number=100.0, turbulence="laminar", inlet="developed")
-    # the same case run twice: the monitor stops the solver by rewriting controlDict while it
-    # runs, so under different load the two runs stop some iterations apart. On the gmsh
-    # meshes that moved A_ef by < 1e-6; on the structured meshes (session 5) one full-suite
-    # run measured 2.0e-5 (8.416653e-06 against 8.416822e-06 m2; alone the test passes at
-    # 1e-5). 1e-4: 5x that, still 20x below the steady tolerance the monitor certifies. A
-    # deterministic stop (an endTime fixed from the detected iteration) is open work.
-    assert table.effective_flow_area_m2[1] == pytest.approx(single.effective_flow_area, rel=1e-4)
+    # the same case run twice (in a worker, and here): the monitor stops the solver by
+    # rewriting controlDict while it runs, so under different load the two runs stop some
+    # iterations apart (session 5: A_ef 2.0e-5 apart in one full-suite run, when the values
+    # came from the fields written at the stop). Since session 6 the values come from the
+    # log's integrals up to the monitor's decision only: the same digits whatever the load
+    # (1e-12: the two runs print the same 12-digit integrals; measured: equal)
+    assert table.effective_flow_area_m2[1] == pytest.approx(single.effective_flow_area,
+                                                            rel=1e-12)
+    assert table.effective_force_area_m2[1] == pytest.approx(single.effective_force_area,
+                                                             rel=1e-12)
+    assert table.info[0]["iterations"] == single.info["iterations"]  # info: lifts > 0
     for row in table.info:
         assert row["iterations"] > 0 and row["residuals"]["p"] < 1e-4
         assert row["turbulence"] == "laminar" and row["openfoam_version"]

@@ -64,9 +64,12 @@ DEFAULT_MESH_LEVEL = 1
 LEVEL_RATIO = 2.0
 #: refinement ratio of the gmsh fallback (sections with an entrance chamfer)
 GMSH_LEVEL_RATIO = 1.5
-#: mesh generation, in the flow stage's cache key (``cache_version``): "blocks-1" = the
-#: structured nested block meshes of cfd.openfoam_blocks (session 5; before: gmsh quads)
-MESH_VERSION = "blocks-1"
+#: mesh and result generation, in the flow stage's cache key (``cache_version``): "blocks-1" =
+#: the structured nested block meshes of cfd.openfoam_blocks (session 5; before: gmsh quads);
+#: "blocks-1-log" (session 6): the same meshes, values from the log's integrals up to the
+#: monitor's decision, averaging from iteration 800 (AVERAGE_AFTER), new info keys: tables
+#: cached before are not read back as if computed so
+MESH_VERSION = "blocks-1-log"
 DEFAULT_REYNOLDS_NUMBER = 4.0e4
 #: shortest port passage of a developed inlet [port diameters]
 MIN_PASSAGE = 2.0

@@ -267,7 +267,8 @@ FLOW = [
        "or 'laminar' (cross-checks); other backends ignore it (navier_stokes is laminar)",
        "kOmegaSST", ("kOmegaSST", "laminar")),
     Key("mesh_level", int, 1, "mesh level of the 'openfoam' backend: 0 (coarse) to 3, every "
-        "cell size divided by 1.5 per level (docs/cfd.md, mesh convergence); other backends "
+        "cell size divided by 2 per level on the structured block meshes (nested; 1.5 on the "
+        "gmsh fallback of chamfered sections; docs/cfd.md, mesh convergence); other backends "
         "ignore it", "nonnegative", (0, 1, 2, 3)),
     _s("inlet", "how the flow section is fed: 'plenum' (upstream plenum -> port as long as "
        "the valve plate is thick, sharp entrance edge; dp0 = plenum total minus outlet static "

@@ -19,8 +19,12 @@ with ``simpleFoam`` until every initial residual is below its target, and read b
 
 Then ``A_ef = Q / sqrt(2 dp0)`` (``Q`` the inlet flux) and ``A_fe = F / dp0`` with ``F`` the
 pressure force on the ``reed`` faces (owner-cell pressure, as OpenFOAM's zero-gradient patch
-value), in the units of :mod:`cfd.registry`. A run that does not reach its residual targets
-raises :class:`cfd.errors.FlowConvergenceError` naming the lift and keeps the case directory.
+value), in the units of :mod:`cfd.registry`. ``Q``, ``F`` and the developed inlet's seat
+pressure are the integrals the solver prints every iteration, taken at the monitor's decision
+(or averaged over the window ending there), not the fields written when the asynchronous stop
+takes effect: the values do not depend on the load (session 6). A run that does not reach its
+residual targets raises :class:`cfd.errors.FlowConvergenceError` naming the lift and keeps the
+case directory.
 """
 
 from __future__ import annotations
@@ -42,14 +46,23 @@ import numpy as np
 from cfd.errors import FlowConvergenceError, FlowError
 from cfd.openfoam_blocks import block_mesh, is_rectilinear
 from cfd.openfoam_case import (
-    P0,
     RANS_FIELDS,
     RANS_RELAXATION,
     CaseSettings,
     stop_now,
     write_case,
 )
+from cfd.openfoam_fields import read_results, seat_plane_weights
 from cfd.openfoam_mesh import SizeZone, check_axis, extrude, mesh_section, write_polymesh
+from cfd.openfoam_monitor import (
+    AVERAGE_AFTER,
+    AVERAGE_TOLERANCE,
+    AVERAGE_WINDOW,
+    DIVERGENCE_FACTOR,
+    STEADY_TOLERANCE,
+    STEADY_WINDOW,
+    ResidualMonitor,
+)
 from cfd.registry import SectionFlow, port_area_3d, register_backend
 
 logger = logging.getLogger(__name__)
@@ -86,41 +99,11 @@ MAX_LIFT_RATIO = 1.0
 #: lifts of plenum-fed reed sections the RANS reed force keeps drifting by +-0.2 % over hundreds
 #: of iterations while the flux is steady to 4e-4 (slow recirculation in the recess and above
 #: the reed; measured at h = 0.133 d, docs/cfd.md), well below the mesh error (about 1 %); the
-#: stored value is the last iteration's, within the spread of every value of the window.
+#: stored value is the decision iteration's, within the spread of every value of the window.
 RESIDUAL_TARGETS = {"U": 1e-2, "p": 1e-4, "k": 1e-2, "omega": 1e-2}
 #: ceiling of the other RANS models' turbulence fields (as k and omega)
 TURBULENCE_RESIDUAL = 1e-2
-STEADY_WINDOW = 200
-STEADY_TOLERANCE = {"inlet": 2e-3, "reed": 5e-3}
-#: an integral (inlet flux, reed force) this many times its size over the first iterations
-DIVERGENCE_FACTOR = 1e3
 DEFAULT_MAX_ITERATIONS = 2000
-#: a lift that settles with no relaxation of the ladder (a SIMPLE limit cycle or a physically
-#: unsteady jet) is accepted as the mean over its last AVERAGE_WINDOW iterations when the inlet
-#: flux and the reed force stay within AVERAGE_TOLERANCE ((max - min) / mean) there AND the
-#: means of the two halves of the window agree to STEADY_TOLERANCE (a cycle about a fixed
-#: mean, no drift): the mean is then known to the steady tolerance, whatever the swing (the
-#: spread and the drift are in the lift's info); wider swings or a drifting mean raise
-#: FlowConvergenceError. Session 5: 4 % / 8 % (before 2 % / 4 %, without the drift check): on
-#: the structured meshes the default level-1 reed section at h = 0.1 d swings by 2.6 % (flux)
-#: and 6.8 % (force) with a drift of 3e-6 / 2e-4 between the halves. The reed-force bound is
-#: 12 % since the default 10-lift table (session 5): its lift 0.089 d swings by 9.3 % about a
-#: mean steady to 5e-4; the drift check, not the swing, is what bounds the error of the mean.
-#: Measured limit cycles: docs/cfd.md, "Limits (openfoam)".
-AVERAGE_WINDOW = 500
-AVERAGE_TOLERANCE = {"inlet": 0.04, "reed": 0.12}
-#: a run that has not settled by this iteration is stopped early and averaged when its last
-#: AVERAGE_WINDOW iterations are within AVERAGE_TOLERANCE and the means of the two halves of
-#: that window agree to STEADY_TOLERANCE (a bounded limit cycle about a fixed mean, no
-#: drift): the mean is then as good as after max_iterations, at half the cost (session 5;
-#: before, such lifts always ran max_iterations). 800 since session 6 (was 1000): on the
-#: default table's lifts 0.089 d, 0.222 d and 0.356 d (2000 / 1500 iterations run) the
-#: monitor's rule stops at 800 / 867 / 800 with window means within 2.9e-4 / 9.7e-4 / 2.3e-4
-#: (flux) and 2.1e-4 / 4.2e-5 / 1.3e-3 (reed force) of the mean of iterations 1000 to the end
-#: (at 1000: 6.7e-4 / 1.3e-5 / 3.6e-4 and 7.4e-4 / 7.5e-4 / 4.7e-4), all inside the steady
-#: tolerance the drift check certifies; at 700 the 0.356 d force mean was 2.6e-3 off, at 600
-#: 4.0e-3 (docs/cfd.md, "Limits (openfoam)")
-AVERAGE_AFTER = 800
 #: glibc malloc tuning of the solver process (session 6, issue 11): OpenFOAM allocates and frees
 #: its field temporaries every iteration; on the ~5000-cell meshes a tensor field is ~0.4 MB,
 #: above glibc's mmap threshold, so each one was mapped, page-faulted and unmapped again (12 %
@@ -136,12 +119,6 @@ _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912"
                          "/usr/lib/openfoam/openfoam")
 
 
-_RESIDUAL = re.compile(r"Solving for (\w+), Initial residual = ([-+.\deE]+)")
-_TIME = re.compile(r"^Time = (\d+)")
-_INTEGRAL = re.compile(r"^\s+(?:sum|areaIntegrate)\((\w+)\) of \w+ = ([-+.\deE]+)")
-#: recorded every iteration but not part of the convergence decision: the developed inlet's
-#: seat-plane pressure (cfd.openfoam_case.SEAT_WEIGHT)
-_SEAT = re.compile(r"^\s+weightedSum\(\w+\) of p = ([-+.\deE]+)")
 
 
 @dataclass(frozen=True)
@@ -525,304 +502,11 @@ def _run(install: OpenFoamInstall, case: Path, section, settings, *,
     return log, monitor.record()
 
 
-class ResidualMonitor:
-    """Reads a simpleFoam log incrementally and decides convergence (see RESIDUAL_TARGETS)."""
-
-    def __init__(self, targets: dict, *, window: int = STEADY_WINDOW,
-                 tolerance: float | dict = STEADY_TOLERANCE, average_after: int | None = None):
-        self.targets = dict(targets)
-        self.window, self.tolerance = window, tolerance
-        self.average_after = average_after
-        self.averaged_at: int | None = None
-        self.buffer = ""
-        self.current: dict = {}
-        self.last: dict = {}
-        self.integrals: dict = {}  # name -> list of values, one per iteration
-        self.recorded: dict = {}  # name -> values, one per iteration, not in the decision
-        #: the iteration of each value of integrals (the "Time = N" block it was printed in)
-        self.value_iterations: list = []
-        #: the state when the monitor decided (converged or averaged): the number of
-        #: integral values then, the residuals, the spreads; the reported values come from
-        #: these iterations only, not from the ones the solver runs until it stops
-        self.decision: dict | None = None
-        self.iteration = 0
-        self.spread: dict = {}
-        self.converged_at: int | None = None
-        self.stop_requested = False
-        self.diverged = False
-        self.cpu_time_s = 0.0
-
-    def feed(self, text: str) -> bool:
-        self.buffer += text
-        *lines, self.buffer = self.buffer.split("\n")
-        for line in lines:
-            m = _TIME.match(line)
-            if m:
-                self._close()
-                self.iteration = int(m.group(1))
-                continue
-            r = _RESIDUAL.search(line)
-            if r:
-                self.current.setdefault(r.group(1), float(r.group(2)))
-                continue
-            v = _INTEGRAL.match(line)
-            if v:
-                values = self.integrals.setdefault(v.group(1), [])
-                values.append(float(v.group(2)))
-                if len(values) > len(self.value_iterations):
-                    self.value_iterations.append(self.iteration)
-                start = max(abs(x) for x in values[:10])
-                if not math.isfinite(values[-1]) or (
-                        start > 0.0 and abs(values[-1]) > DIVERGENCE_FACTOR * start):
-                    self.diverged = True
-            elif line.startswith("ExecutionTime"):
-                self.cpu_time_s = float(line.split()[2])
-                self._close()
-            else:
-                s = _SEAT.match(line)
-                if s:
-                    self.recorded.setdefault("seat", []).append(float(s.group(1)))
-        return self.converged_at is not None or self.averaged_at is not None
-
-    def _close(self):
-        if not self.current:
-            return
-        self.last = self.current
-        self.current = {}
-        self.spread = {name: _spread(values[-self.window:])
-                       for name, values in self.integrals.items()}
-        if (self.converged_at is None and self._below(self.last)
-                and min((len(v) for v in self.integrals.values()), default=0) >= self.window
-                and all(s <= self._tolerance(name) for name, s in self.spread.items())):
-            self.converged_at = self.iteration
-        if (self.converged_at is None and self.averaged_at is None and self.average_after
-                and self.iteration >= self.average_after and self._steady_mean()):
-            self.averaged_at = self.iteration
-        if self.decision is None and (self.converged_at or self.averaged_at):
-            self.decision = {"count": min(len(v) for v in self.integrals.values()),
-                             "residuals": dict(self.last), "spread": dict(self.spread)}
-
-    def _steady_mean(self) -> bool:
-        """A bounded limit cycle about a fixed mean over the last AVERAGE_WINDOW iterations
-        (see AVERAGE_AFTER)."""
-        for name, values in self.integrals.items():
-            window = np.asarray(values[-AVERAGE_WINDOW:], dtype=float)
-            if window.size < AVERAGE_WINDOW:
-                return False
-            limit = AVERAGE_TOLERANCE.get(name, min(AVERAGE_TOLERANCE.values()))
-            if not (_spread(window) <= limit and _drift(window) <= self._tolerance(name)):
-                return False
-        return bool(self.integrals)
-
-    def _tolerance(self, name: str) -> float:
-        if isinstance(self.tolerance, dict):
-            return self.tolerance.get(name, min(self.tolerance.values()))
-        return float(self.tolerance)
-
-    def _below(self, res: dict) -> bool:
-        for name, target in self.targets.items():
-            if name == "U":
-                values = [v for c, v in res.items() if c in ("Ux", "Uz")]
-            else:
-                values = [res[name]] if name in res else []
-            if not values or max(values) > target:
-                return False
-        return True
-
-    def record(self) -> dict:
-        """The run's record, from the iterations up to the decision (converged or averaged;
-        without one, all iterations run): the values, means, spreads and residuals do not
-        depend on how many iterations the solver ran after it (the stop is asynchronous, so
-        that number depends on the machine's load); only ``solver_cpu_time_s`` and
-        ``iterations_after_decision`` are about the whole run."""
-        self._close()
-        count = min((len(v) for v in self.integrals.values()), default=0)
-        decided = self.decision or {"count": count, "residuals": self.last,
-                                    "spread": self.spread}
-        k = decided["count"]
-        window = {name: values[:k][-AVERAGE_WINDOW:] for name, values in self.integrals.items()}
-        recorded = {name: values[:k][-AVERAGE_WINDOW:] for name, values in self.recorded.items()
-                    if values[:k]}
-        return {"iterations": self.converged_at or self.averaged_at or self.iteration,
-                "iterations_run": k,
-                "iterations_after_decision": count - k,
-                "values_at": self.value_iterations[k - 1] if k else 0,
-                "average_mean": {n: float(np.mean(v)) for n, v in (window | recorded).items()},
-                "average_spread": {n: float(f"{_spread(v):.3g}") for n, v in window.items()},
-                "average_drift": {n: float(f"{_drift(v):.3g}") for n, v in window.items()},
-                "last_value": {n: v[-1] for n, v in (window | recorded).items()},
-                "residuals": decided["residuals"], "converged": self.converged_at is not None,
-                "averaged_at": self.averaged_at,
-                "integral_spread": {n: float(f"{v:.3g}") for n, v in decided["spread"].items()},
-                "solver_cpu_time_s": self.cpu_time_s}
-
-
-def _drift(values) -> float:
-    """|mean(first half) - mean(second half)| / |mean| (inf for an empty or zero window)."""
-    a = np.asarray(values, dtype=float)
-    mean = abs(float(a.mean())) if a.size >= 2 else 0.0
-    if mean == 0.0:
-        return float("inf")
-    half = a.size // 2
-    return abs(float(a[:half].mean() - a[half:].mean())) / mean
-
-
-def _spread(values) -> float:
-    a = np.asarray(values, dtype=float)
-    scale = abs(float(a.mean())) if a.size else 0.0
-    return float((a.max() - a.min()) / scale) if scale > 0.0 else float("inf")
-
-
 def _tail(path: Path, n: int = 25) -> str:
     lines = path.read_text(errors="replace").splitlines()
     return "\n".join(lines[-n:])
 
 
-
-
-# ---------------------------------------------------------------------------------------------
-# post-processing
-# ---------------------------------------------------------------------------------------------
-
-
-def read_results(case: Path, mesh, section, scale: float, *, inlet: str, rans: bool,
-                 values: dict) -> dict:
-    """A_ef, A_fe (registry units) and diagnostics from the log's integrals ``values``:
-    ``"inlet"`` the inlet flux (``sum(inlet) of phi``), ``"reed"`` the reed pressure force
-    (``areaIntegrate(reed) of p``: the reed faces are horizontal with their normal along +z, so
-    it is the axial force, the owner-cell pressure times the face area), and for a developed
-    inlet ``"seat"`` the seat-plane pressure (the linear functional ``seat_plane_weights``
-    printed as ``weightedSum(region0) of p``), each at the decision iteration or averaged
-    over the decision window (``ResidualMonitor.record``). The fields the solver wrote when
-    it stopped (some iterations later, depending on load) serve only y+."""
-    factor = mesh.sector_factor
-    q = -float(values["inlet"]) * factor  # inflow is negative flux through the inlet
-    if inlet == "plenum":
-        dp0 = P0
-        seat_pressure = None
-    else:
-        seat_pressure = float(values["seat"])
-        u_port = q / (section_port_area(section, scale))
-        dp0 = seat_pressure + 0.5 * u_port**2
-    if not dp0 > 0.0:
-        raise FlowConvergenceError(f"openfoam, lift {section.lift_m:.6g} m: dp0 = {dp0:g} "
-                                   f"<= 0 (case {case})")
-    force = 0.0
-    if "reed" in mesh.patches:
-        a = mesh.face_area_vectors("reed")
-        if np.any(np.abs(np.linalg.norm(a, axis=1) - a[:, 2]) > 1e-9 * np.abs(a[:, 2]).max()):
-            raise FlowError(f"openfoam, section {section.name!r}: the reed faces are not all "
-                            "horizontal with their normal along +z (the log's areaIntegrate "
-                            "of p would not be the axial force)")
-        force = float(values["reed"]) * factor
-    a_ef = q / math.sqrt(2.0 * dp0)
-    a_fe = force / dp0
-    if section.kind == "planar":  # the half-section per unit depth -> full section
-        a_ef, a_fe, q = 2.0 * a_ef, 2.0 * a_fe, 2.0 * q
-    length_power = 2 if section.kind == "axisymmetric" else 1
-    port = section_port_area(section, scale) * (2.0 if section.kind == "planar" else 1.0)
-    info = {"dp0_nondim": dp0, "flow_rate_nondim": q, "cd_port": a_ef / port,
-            "cf_port": a_fe / port}
-    if seat_pressure is not None:
-        info["seat_pressure_nondim"] = seat_pressure
-    if rans:
-        info["y_plus"] = read_y_plus(case)
-    return {"a_ef": a_ef * scale**length_power, "a_fe": a_fe * scale**length_power,
-            "info": info}
-
-
-def section_port_area(section, scale: float) -> float:
-    """Port cross-section of the half-section mesh (axisymmetric: 3D; planar: half width)."""
-    if section.kind == "axisymmetric":
-        return math.pi * (section.port_width_m / scale) ** 2 / 4.0
-    return section.port_width_m / scale / 2.0
-
-
-def seat_plane_weights(mesh, section, scale) -> np.ndarray:
-    """Cell weights ``w`` with ``w . p`` = the section-mean pressure of the developed passage,
-    fitted linearly in ``z`` and evaluated at ``z = 0``: eight bins from half a diameter above
-    the inlet to one diameter below the seat, each bin's area-weighted mean pressure (axisym-
-    metric: weighted by the radius too), an unweighted least-squares line through the bins;
-    its intercept is linear in the bin means, hence in the cell pressures. Written into the
-    case so the solver prints the seat pressure every iteration (cfd.openfoam_case)."""
-    v = np.asarray(section.vertices_m) / scale
-    z_inlet = float(min(v[[i, (i + 1) % len(v)], 1].min() for i in section.edges_tagged("inlet")))
-    half = section.port_width_m / 2.0 / scale
-    lo, hi = z_inlet + 0.5, -1.0
-    x, z = mesh.cell_centres_2d[:, 0], mesh.cell_centres_2d[:, 1]
-    w = mesh.cell_areas_2d * (x if section.kind == "axisymmetric" else 1.0)
-    edges = np.linspace(lo, hi, 9)
-    bins, zc = [], []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        sel = (z >= a) & (z < b) & (x < half)
-        if np.any(sel):
-            bins.append(np.where(sel, w, 0.0) / np.sum(w[sel]))
-            zc.append(np.sum(w[sel] * z[sel]) / np.sum(w[sel]))
-    if len(bins) < 2:
-        raise FlowError(f"openfoam, section {section.name!r}: fewer than two cell bins in the "
-                        "developed passage to fit the seat-plane pressure")
-    zc = np.asarray(zc)
-    n, sz, szz = len(zc), zc.sum(), float(np.sum(zc * zc))
-    lam = (szz - zc * sz) / (n * szz - sz * sz)  # intercept = sum(lam * bin means)
-    return np.sum(lam[:, None] * np.asarray(bins), axis=0)
-
-
-def seat_plane_pressure(mesh, p, section, scale) -> float:
-    """Section-mean pressure of the developed passage, fitted linearly in z, at z = 0
-    (``seat_plane_weights`` applied to the cell pressures ``p``)."""
-    return float(seat_plane_weights(mesh, section, scale) @ np.asarray(p, dtype=float))
-
-
-def read_y_plus(case: Path) -> dict:
-    """``{patch: {min, max, mean}}`` from the yPlus function object's last line per patch."""
-    out: dict = {}
-    for path in sorted(case.glob("postProcessing/yPlus/*/yPlus.dat")):
-        for line in path.read_text().splitlines():
-            if line.startswith("#") or not line.strip():
-                continue
-            parts = line.split()
-            if len(parts) >= 5:
-                out[parts[1]] = {"min": float(parts[2]), "max": float(parts[3]),
-                                 "mean": float(parts[4])}
-    return out
-
-
-def _list_after(text: str, start: int, kind: str, n: int) -> np.ndarray:
-    m = re.compile(r"(uniform|nonuniform\s+List<" + kind + r">)\s*").match(text, start)
-    if m is None:
-        raise FlowError(f"cannot read an OpenFOAM field value at offset {start}")
-    pos = m.end()
-    if m.group(1) == "uniform":
-        value = float(re.match(r"([-+.\deE]+)", text[pos:]).group(1))
-        return np.full(n, value)
-    count = re.match(r"(\d+)\s*\(", text[pos:])
-    body_start = pos + count.end()
-    body_end = text.index(")", body_start)
-    values = np.array(text[body_start:body_end].split(), dtype=float)
-    if len(values) != int(count.group(1)):
-        raise FlowError("OpenFOAM field list length mismatch")
-    return values
-
-
-def read_internal_scalar(path: Path, n: int) -> np.ndarray:
-    text = path.read_text()
-    start = text.index("internalField") + len("internalField")
-    while text[start].isspace():
-        start += 1
-    values = _list_after(text, start, "scalar", n)
-    if len(values) != n:
-        raise FlowError(f"{path}: {len(values)} values for {n} cells")
-    return values
-
-
-def read_patch_scalar(path: Path, patch: str, n: int) -> np.ndarray:
-    text = path.read_text()
-    bf = text.index("boundaryField")
-    m = re.compile(r"\n\s*" + re.escape(patch) + r"\s*\n\s*\{").search(text, bf)
-    if m is None:
-        raise FlowError(f"{path}: no patch {patch!r}")
-    v = re.compile(r"\bvalue\s+").search(text, m.end())
-    return _list_after(text, v.end(), "scalar", n)
 
 
 def zero_lift_force_area(kind: str, port_diameter_m: float, seat_land_width_m: float) -> float:

@@ -43,19 +43,15 @@ from cfd.errors import FlowConvergenceError, FlowError
 from cfd.openfoam import (
     DEFAULT_MAX_ITERATIONS,
     RESIDUAL_TARGETS,
-    STEADY_TOLERANCE,
-    STEADY_WINDOW,
-    ResidualMonitor,
     _run,
     build_mesh,
     find_openfoam,
-    read_internal_scalar,
-    read_patch_scalar,
-    read_y_plus,
     reference_length_m,
 )
 from cfd.openfoam_case import MIXING_LENGTH, TURBULENT_INTENSITY, ambient_turbulence
+from cfd.openfoam_fields import read_internal_scalar, read_patch_scalar, read_y_plus
 from cfd.openfoam_mesh import WALL_TAGS, foam_header, write_polymesh
+from cfd.openfoam_monitor import STEADY_TOLERANCE, STEADY_WINDOW, ResidualMonitor
 
 EQUATIONS_OF_STATE = ("PengRobinsonGas", "perfectGas")
 #: residual ceilings: the incompressible ones plus the enthalpy

@@ -354,15 +354,8 @@ def test_the_log_integrals_are_the_written_fields(tmp_path, kind, inlet, turbule
     seat_plane_pressure of the cell pressures). Both are printed with 12 significant digits:
     measured agreement 3.6e-12 at most (session 6), bound 3e-11."""
     require_openfoam()
-    from cfd.openfoam import (
-        ResidualMonitor,
-        build_mesh,
-        read_internal_scalar,
-        read_patch_scalar,
-        reference_length_m,
-        seat_plane_pressure,
-        solve,
-    )
+    from cfd.openfoam import ResidualMonitor, build_mesh, reference_length_m, solve
+    from cfd.openfoam_fields import read_internal_scalar, read_patch_scalar, seat_plane_pressure
 
     sec = flow_section(kind, lift_m=0.1 * D, port_diameter_m=D, reed_width_m=W,
                        seat_land_width_m=S)

@@ -119,8 +119,6 @@ _DEFAULT_PROJECT_DIRS = ("/usr/share/openfoam", "/usr/lib/openfoam/openfoam1912"
                          "/usr/lib/openfoam/openfoam")
 
 
-
-
 @dataclass(frozen=True)
 class OpenFoamInstall:
     """Where OpenFOAM is: the solver executable, ``WM_PROJECT_DIR`` and the version."""

@@ -117,6 +117,8 @@ class ResidualMonitor:
             return
         self.last = self.current
         self.current = {}
+        if self.decision is not None:  # decided: what the solver prints until it stops is moot
+            return
         self.spread = {name: _spread(values[-self.window:])
                        for name, values in self.integrals.items()}
         if (self.converged_at is None and self._below(self.last)

@@ -311,6 +311,30 @@ def test_the_record_ends_at_the_decision_whatever_the_solver_ran_after_it():
             {k: v for k, v in first.items() if k != "iterations_after_decision"}
 
 
+def test_a_decision_is_final():
+    """Once the monitor has decided (here: averaged at AVERAGE_AFTER), iterations the solver
+    runs before it stops cannot turn the lift into a settled one (that would switch the
+    reported value from the window mean to a later iteration's value, depending on the
+    load): a limit cycle that is averaged at 800 and then goes steady stays averaged."""
+    from cfd.openfoam import AVERAGE_AFTER, ResidualMonitor
+
+    log = []
+    for n in range(1, AVERAGE_AFTER + 400):
+        wobble = 0.008 * math.sin(n / 7.0) if n <= AVERAGE_AFTER else 0.0
+        log += [f"Time = {n}",
+                "smoothSolver:  Solving for Ux, Initial residual = 1e-3, Final residual = 1e-5",
+                "GAMG:  Solving for p, Initial residual = 1e-5, Final residual = 1e-7",
+                f"    sum(inlet) of phi = {-1.0 - wobble!r}",
+                "ExecutionTime = 1 s  ClockTime = 1 s"]
+    monitor = ResidualMonitor({"U": 1e-2, "p": 1e-4}, average_after=AVERAGE_AFTER)
+    monitor.feed("\n".join(log) + "\n")
+    record = monitor.record()
+    assert record["averaged_at"] == AVERAGE_AFTER and not record["converged"]
+    assert record["iterations"] == AVERAGE_AFTER and record["iterations_after_decision"] > 200
+    wobble = -1.0 - 0.008 * np.sin(np.arange(AVERAGE_AFTER - 499, AVERAGE_AFTER + 1) / 7.0)
+    assert record["average_mean"]["inlet"] == pytest.approx(wobble.mean(), rel=1e-12)
+
+
 def test_seat_plane_weights_are_the_linear_fit_of_the_section_means():
     """The developed inlet's seat pressure as a cell-weight functional (printed by OpenFOAM
     every iteration) equals the documented recipe: eight z-bins of the passage, their

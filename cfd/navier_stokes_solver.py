@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cfd import navier_stokes_linear as linear
 from cfd.errors import FlowConvergenceError, FlowError
 
 logger = logging.getLogger(__name__)
@@ -127,6 +128,7 @@ class NewtonOptions:
     min_ratio: float = 1.02  # give up when the step ratio falls below this
     chord_contraction: float = 0.25  # reuse a factorisation while |r| falls at least this much
     chord_steps: int = 8  # at most this many steps per factorisation
+    linear_solver: str = "auto"  # cfd.navier_stokes_linear: "auto", "pardiso" or "superlu"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -181,10 +183,11 @@ def _forms(axisymmetric: bool, region=None):
 class _System:
     """Assembled constant blocks and the Dirichlet split of one problem."""
 
-    def __init__(self, problem: FlowProblem):
+    def __init__(self, problem: FlowProblem, linear_solver: str = "auto"):
         from skfem import Basis, ElementTriP1, ElementTriP2, ElementVector, asm
 
         self.problem = problem
+        self.linear = linear.make(linear_solver)
         mesh = problem.mesh
         self.basis_u = Basis(mesh, ElementVector(ElementTriP2()), intorder=5)
         self.basis_p = self.basis_u.with_element(ElementTriP1())
@@ -309,14 +312,20 @@ class _System:
         return np.concatenate([ru + bf_r, self.B @ u]), J
 
     def stokes(self, viscosity):
-        import scipy.sparse as sp
-
-        A = viscosity * self.K if self.G is None else viscosity * self.K + self.G
-        J = sp.bmat([[A, self.B.T], [self.B, None]], format="csr")
+        """Stokes flow: one solve with the Jacobian at u = 0 (no convection, no backflow), in
+        the fixed pattern of every later Jacobian (a PARDISO analysis serves them all)."""
         x = self.x0.copy()
-        r = J @ x
-        x[self.free] = _factor(J[self.free][:, self.free]).solve(-r[self.free])
+        u = x[: self.nu]
+        ru = viscosity * (self.K @ u) + self.B.T @ x[self.nu:]
+        if self.G is not None:
+            ru = ru + self.G @ u
+        r = np.concatenate([ru, self.B @ u])
+        J = self.assembler.jacobian(np.zeros(self.nu), viscosity)
+        x[self.free] = self.factor(J).solve(-r[self.free])
         return x
+
+    def factor(self, J):
+        return self.linear.factor(J)
 
 
 class _Assembler:
@@ -335,6 +344,9 @@ class _Assembler:
         self.edofs = bu.element_dofs  # (12, ne)
         self.phi = np.stack([np.asarray(f[0]) for f in bu.basis])  # (12, 2, ne, nq)
         self.dphi = np.stack([f[0].grad for f in bu.basis])  # (12, 2, 2, ne, nq)
+        nl, nc, ne, nq = self.phi.shape
+        self.phi_rows = np.ascontiguousarray(  # (ne, 12, 2 nq): test functions per element
+            self.phi.transpose(2, 0, 1, 3).reshape(ne, nl, nc * nq))
         dx = bu.dx
         if system.problem.axisymmetric:
             dx = dx * np.asarray(bu.global_coordinates())[0]
@@ -404,7 +416,11 @@ class _Assembler:
         # (u . grad) phi_j + (phi_j . grad) u, component c, at (e, q)
         a = (np.einsum("den,jcden->jcen", val, self.dphi)
              + np.einsum("jden,cden->jcen", self.phi, grad)) * self.dx
-        return np.einsum("jcen,icen->ije", a, self.phi)
+        # tested with phi_i and summed over (c, q): one batched matrix product per element
+        # (BLAS), the contraction "jcen,icen->ije" in a third of einsum's time
+        nl, nc, ne, nq = a.shape
+        trial = a.transpose(2, 1, 3, 0).reshape(ne, nc * nq, nl)
+        return np.matmul(self.phi_rows, trial).transpose(1, 2, 0)
 
     def jacobian(self, u, viscosity, extra=None):
         """Free-DOF Jacobian (CSC) of viscosity K + convection + divergence blocks [+ extra,
@@ -427,12 +443,6 @@ class _Assembler:
 # ---------------------------------------------------------------------------------------------
 
 
-def _factor(A):
-    from scipy.sparse.linalg import splu
-
-    return splu(A.tocsc(), permc_spec="COLAMD")
-
-
 def _newton(system: _System, x, viscosity, opts: NewtonOptions, tolerance: float):
     """Damped Newton (backtracking on the residual norm) that reuses a factorised Jacobian
     while it contracts the residual by ``opts.chord_contraction`` per step (a chord step costs
@@ -444,7 +454,7 @@ def _newton(system: _System, x, viscosity, opts: NewtonOptions, tolerance: float
     ``opts.chord_steps`` per factorisation."""
     free = system.free
     r, J = system.residual_and_jacobian(x, viscosity)
-    lu, fresh, chord = _factor(J), True, 0
+    lu, fresh, chord = system.factor(J), True, 0
     rnorm = float(np.linalg.norm(r[free]))
     its = 1
     while True:
@@ -467,7 +477,7 @@ def _newton(system: _System, x, viscosity, opts: NewtonOptions, tolerance: float
             if its >= opts.max_iterations:
                 return None, its, None
             _, J = system.residual_and_jacobian(x, viscosity)
-            lu, fresh, chord = _factor(J), True, 0
+            lu, fresh, chord = system.factor(J), True, 0
             its += 1
             continue
         logger.debug("Newton it %d%s: |du| %.3e |r| %.3e step %.3g", its,
@@ -483,7 +493,7 @@ def _newton(system: _System, x, viscosity, opts: NewtonOptions, tolerance: float
             if its >= opts.max_iterations:
                 return None, its, None
             _, J = system.residual_and_jacobian(x, viscosity)
-            lu, fresh, chord = _factor(J), True, 0
+            lu, fresh, chord = system.factor(J), True, 0
             its += 1
 
 
@@ -500,32 +510,35 @@ def solve(problem: FlowProblem, reynolds_number: float, *, options: NewtonOption
     if not (np.isfinite(re_target) and re_target > 0.0):
         raise NavierStokesError(f"Reynolds number must be positive and finite, got {re_target}")
     t0 = time.perf_counter()
-    system = _System(problem)
-    x = system.stokes(1.0 / re_target)
-    total, path, states = 0, [], []
-    re_now, re_first = 0.0, min(opts.first_reynolds, re_target)
-    ratio = opts.growth
-    while re_now < re_target:
-        re_next = min(re_target, re_first if re_now == 0.0 else re_now * ratio)
-        guess = _predict(system, states, x, re_next)
-        tol = opts.tolerance if re_next == re_target else opts.step_tolerance
-        x_new, its, lu = _newton(system, guess, 1.0 / re_next, opts, tol)
-        total += its
-        if x_new is None:
-            logger.debug("continuation: failed at Re %.4g (from %.4g)", re_next, re_now)
-            if re_now == 0.0:
-                re_first = re_next / opts.growth
-                if re_first < 1.0:
-                    _fail(where, re_next, re_now)
-            else:
-                ratio = np.sqrt(ratio)
-                if ratio < opts.min_ratio:
-                    _fail(where, re_next, re_now)
-            continue
-        x, re_now = x_new, re_next
-        states = [*states[-1:], (re_now, x, _tangent(system, x, lu))]
-        path.append(re_now)
-        ratio = min(opts.growth, ratio * ratio)
+    system = _System(problem, opts.linear_solver)
+    try:
+        x = system.stokes(1.0 / re_target)
+        total, path, states = 0, [], []
+        re_now, re_first = 0.0, min(opts.first_reynolds, re_target)
+        ratio = opts.growth
+        while re_now < re_target:
+            re_next = min(re_target, re_first if re_now == 0.0 else re_now * ratio)
+            guess = _predict(system, states, x, re_next)
+            tol = opts.tolerance if re_next == re_target else opts.step_tolerance
+            x_new, its, lu = _newton(system, guess, 1.0 / re_next, opts, tol)
+            total += its
+            if x_new is None:
+                logger.debug("continuation: failed at Re %.4g (from %.4g)", re_next, re_now)
+                if re_now == 0.0:
+                    re_first = re_next / opts.growth
+                    if re_first < 1.0:
+                        _fail(where, re_next, re_now)
+                else:
+                    ratio = np.sqrt(ratio)
+                    if ratio < opts.min_ratio:
+                        _fail(where, re_next, re_now)
+                continue
+            x, re_now = x_new, re_next
+            states = [*states[-1:], (re_now, x, _tangent(system, x, lu))]
+            path.append(re_now)
+            ratio = min(opts.growth, ratio * ratio)
+    finally:
+        system.linear.close()
     return FlowSolution(problem=problem, basis_u=system.basis_u, basis_p=system.basis_p,
                         velocity=x[: system.nu], pressure=x[system.nu:],
                         reynolds_number=re_target, newton_iterations=total,
@@ -544,12 +557,15 @@ def solve_from(problem: FlowProblem, reynolds_number: float, initial,
     solution to that tolerance."""
     opts = options or NewtonOptions()
     t0 = time.perf_counter()
-    system = _System(problem)
-    x = np.asarray(initial(system.basis_u, system.basis_p), dtype=float).copy()
-    if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
-        return None
-    x[system.fixed] = system.x0[system.fixed]
-    x_new, its, _ = _newton(system, x, 1.0 / float(reynolds_number), opts, opts.tolerance)
+    system = _System(problem, opts.linear_solver)
+    try:
+        x = np.asarray(initial(system.basis_u, system.basis_p), dtype=float).copy()
+        if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
+            return None
+        x[system.fixed] = system.x0[system.fixed]
+        x_new, its, _ = _newton(system, x, 1.0 / float(reynolds_number), opts, opts.tolerance)
+    finally:
+        system.linear.close()
     if x_new is None:
         logger.debug("warm start: Newton did not converge at Re %.4g (%d factorisations)",
                      reynolds_number, its)

@@ -1,0 +1,143 @@
+"""Sparse direct solvers of the Navier-Stokes Newton iteration (cfd.navier_stokes_solver).
+
+One concept: factorise a Jacobian of one problem, then solve with it. Every Jacobian of one
+problem has the same sparsity pattern (``_Assembler`` writes the values into a fixed CSC
+pattern), so a solver that can keep the symbolic analysis (fill-reducing ordering, elimination
+tree) does it once per problem and only repeats the numeric factorisation per Newton step:
+
+- ``"pardiso"``: Intel MKL PARDISO through ``pypardiso`` (phase 11, analysis with a nested-
+  dissection ordering, once; phase 22, numeric factorisation, per Jacobian; phase 33, solves).
+  Scaling and matching are on (MKL's defaults for real unsymmetric matrices), small pivots are
+  perturbed (1e-13) and each solve does MKL's default iterative refinement, so a solve is as
+  accurate as SuperLU's (tests/cfd/test_navier_stokes_core.py).
+- ``"superlu"``: ``scipy.sparse.linalg.splu`` (COLAMD, threshold partial pivoting); scipy cannot
+  reuse the analysis, so every Jacobian is ordered and factorised anew.
+- ``"auto"``: PARDISO when ``pypardiso`` imports (and finds MKL), else SuperLU.
+
+The Newton iteration stops on its own residual and update tolerances, so the solver changes
+only round-off in the converged state (docs/cfd.md, "Time per lift").
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+import numpy as np
+
+from cfd.errors import FlowError
+
+logger = logging.getLogger(__name__)
+
+LINEAR_SOLVERS = ("auto", "pardiso", "superlu")
+#: SuperLU's partial-pivoting threshold: the diagonal entry is kept as the pivot while it is at
+#: least this fraction of the largest entry of its column (1: plain partial pivoting); 0.1 (the
+#: usual sparse-LU default, e.g. UMFPACK's) keeps more of COLAMD's sparsity: -20 % time and
+#: -11 % fill at 18 000 unknowns (docs/cfd.md, "Time per lift")
+PIVOT_THRESHOLD = 0.1
+
+
+class LinearSolverError(FlowError):
+    """An unknown or unavailable linear solver (names the option and what is accepted)."""
+
+
+def _pardiso_class():
+    try:
+        from pypardiso import PyPardisoSolver
+    except ImportError:
+        return None
+    return PyPardisoSolver
+
+
+def resolve(name: str) -> str:
+    """The solver an option name stands for ("auto" -> "pardiso" or "superlu")."""
+    if name not in LINEAR_SOLVERS:
+        raise LinearSolverError(
+            f"NewtonOptions.linear_solver = {name!r}: expected one of {list(LINEAR_SOLVERS)}")
+    if name == "superlu":
+        return name
+    available = _pardiso_class() is not None
+    if name == "pardiso" and not available:
+        raise LinearSolverError(
+            "NewtonOptions.linear_solver = 'pardiso' needs the package pypardiso (with MKL; "
+            "pip install pypardiso, x86-64 only); 'superlu' works without it")
+    return "pardiso" if available else "superlu"
+
+
+class SuperLU:
+    """scipy's SuperLU, a new ordering and factorisation per matrix."""
+
+    name = "superlu"
+
+    def factor(self, A):
+        from scipy.sparse.linalg import splu
+
+        return splu(A.tocsc(), permc_spec="COLAMD", diag_pivot_thresh=PIVOT_THRESHOLD)
+
+    def close(self):
+        pass
+
+
+class _PardisoFactor:
+    def __init__(self, owner, generation):
+        self.owner, self.generation = owner, generation
+
+    def solve(self, b):
+        return self.owner._solve(self.generation, b)
+
+
+def _pardiso_solver():
+    """A new PyPardisoSolver. pypardiso looks for MKL's runtime library by walking the whole
+    environment's tree (seconds) unless ``PYPARDISO_MKL_RT`` names it: the path the first
+    solver found is set there, so later solvers load it directly."""
+    solver = _pardiso_class()(mtype=11)
+    os.environ.setdefault("PYPARDISO_MKL_RT", solver.libmkl._name)
+    return solver
+
+
+class Pardiso:
+    """MKL PARDISO with the symbolic analysis of the first matrix kept for every later matrix
+    of the same pattern. Only the latest factorisation can be solved with (one handle); a
+    stale factor object raises. ``close`` releases MKL's memory."""
+
+    name = "pardiso"
+
+    def __init__(self):
+        self._solver = _pardiso_solver()
+        self._solver.set_iparm(12, 0)  # the matrix passed is CSR: no transposed solve
+        self._pattern = None
+        self._matrix = None
+        self.generation = 0
+
+    def _call(self, phase, A, b):
+        self._solver.set_phase(phase)
+        return self._solver._call_pardiso(A, b)
+
+    def factor(self, A):
+        A = A.tocsr()
+        A.sort_indices()
+        pattern = (A.shape, A.indptr.tobytes(), A.indices.tobytes())
+        if pattern != self._pattern:
+            self._call(11, A, np.zeros((A.shape[0], 1)))  # ordering and symbolic analysis
+            self._pattern = pattern
+        self._call(22, A, np.zeros((A.shape[0], 1)))  # numeric factorisation
+        self._matrix = A
+        self.generation += 1
+        return _PardisoFactor(self, self.generation)
+
+    def _solve(self, generation, b):
+        if generation != self.generation:
+            raise LinearSolverError("a PARDISO factorisation was used after a newer one "
+                                    "replaced it (one handle per problem)")
+        b = np.asfortranarray(np.asarray(b, dtype=float))
+        return np.asarray(self._call(33, self._matrix, b)).reshape(b.shape)
+
+    def close(self):
+        if self._pattern is not None:
+            self._solver.free_memory(everything=True)
+            self._pattern = self._matrix = None
+
+
+def make(name: str = "auto"):
+    """A linear solver for the Jacobians of one problem (call ``close`` when done)."""
+    return Pardiso() if resolve(name) == "pardiso" else SuperLU()

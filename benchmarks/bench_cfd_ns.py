@@ -16,7 +16,14 @@ continuation in Re from Stokes flow): CPU time per table and per lift, the large
 difference of A_ef and A_fe between the two, and the retry used at each lift. Written to
 ``benchmarks/results_cfd_ns_table.json`` as well as printed.
 
-Run: python benchmarks/bench_cfd_ns.py [--quick] [--repeats N] | [--table]
+Per lift of a table, ``cpu_seconds_each_lift`` is the CPU time of that lift's solve (the
+table's total also holds the set-up shared by its lifts); ``met.cpu_seconds_every_lift`` asks
+that every one of them is within the target. ``linear_solver`` is the Newton iteration's
+sparse solver (``cfd.navier_stokes_linear``: PARDISO when pypardiso is installed).
+
+Run: python benchmarks/bench_cfd_ns.py [--quick] [--repeats N] [--valves suction,discharge]
+     [--sections axisymmetric,planar] [--h-over-rp 0.05,0.1] [--no-convergence]
+   | python benchmarks/bench_cfd_ns.py --table [--valves ...] [--modes warm,cold] [--out F]
 """
 
 from __future__ import annotations
@@ -94,70 +101,121 @@ STOPS = {"suction": None, "discharge": 1e-3}
 TABLE_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results_cfd_ns_table.json")
 
 
+def _timed_lifts():
+    """CPU seconds of each lift solve of a table (wraps the backend's per-lift entry; the
+    table itself is unchanged)."""
+    from cfd import navier_stokes as ns
+
+    inner, times = ns._backend_result, {}
+
+    def timed(section, *args):
+        t0 = _cpu()
+        out = inner(section, *args)
+        times[float(section.lift_m)] = _cpu() - t0
+        return out
+
+    ns._backend_result = timed
+    return times, lambda: setattr(ns, "_backend_result", inner)
+
+
 def _table(valve, warm):
     from cfd import flow_table
 
     d, w, s = VALVES[valve]
     load = os.getloadavg()[0]
+    times, restore = _timed_lifts()
     t0 = _cpu()
-    tab = flow_table("navier_stokes", port_diameter_m=d, reed_width_m=w, seat_land_width_m=s,
-                     section="axisymmetric", reynolds_number=RE, stop_lift_m=STOPS[valve],
-                     warm_start=warm, fields=False, workers=1)
+    try:
+        tab = flow_table("navier_stokes", port_diameter_m=d, reed_width_m=w,
+                         seat_land_width_m=s, section="axisymmetric", reynolds_number=RE,
+                         stop_lift_m=STOPS[valve], warm_start=warm, fields=False, workers=1)
+    finally:
+        restore()
     cpu = _cpu() - t0
     keys = ("newton_iterations", "grad_div", "warm_start_from_lift_m", "lift_steps",
             "n_unknowns")
+    per_lift = [times.get(float(h)) for h in tab.lift_m[1:]]
     return tab, {"valve": valve, "warm_start": warm, "cpu_seconds": cpu,
                  "cpu_seconds_per_lift": cpu / (len(tab.lift_m) - 1),
-                 "load_average_1min": load, "lift_m": list(map(float, tab.lift_m)),
+                 "cpu_seconds_each_lift": per_lift,
+                 "load_average_1min": load, "load_average_1min_end": os.getloadavg()[0],
+                 "lift_m": list(map(float, tab.lift_m)),
                  "cd_port": list(map(float, tab.cd)), "cf": list(map(float, tab.cf)),
                  "lifts": [{k: i[k] for k in keys} for i in tab.info]}
 
 
-def table_main() -> int:
+def _linear_solver():
+    try:
+        from cfd.navier_stokes_linear import resolve
+    except ImportError:  # before the solver choice existed: SuperLU
+        return "superlu"
+    return resolve("auto")
+
+
+def _option(argv, name, default):
+    return argv[argv.index(name) + 1] if name in argv else default
+
+
+def table_main(argv=()) -> int:
     import numpy as np
+
+    valves = _option(argv, "--valves", ",".join(VALVES)).split(",")
+    modes = [m == "warm" for m in _option(argv, "--modes", "warm,cold").split(",")]
 
     out = {"benchmark": "cfd navier_stokes default axisymmetric tables at Re 500: warm start "
                         "(continuation in lift) against cold (continuation in Re per lift)",
-           "reynolds_number": RE, "cores": 1, "tables": [], "comparison": [],
+           "reynolds_number": RE, "cores": 1, "linear_solver": _linear_solver(),
+           "tables": [], "comparison": [],
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
-    for valve in VALVES:
-        warm, row_w = _table(valve, True)
-        cold, row_c = _table(valve, False)
-        out["tables"] += [row_w, row_c]
+    for valve in valves:
+        runs = {m: _table(valve, m) for m in modes}
+        out["tables"] += [row for _, row in runs.values()]
+        if len(runs) < 2:
+            continue
+        (warm, row_w), (cold, row_c) = runs[True], runs[False]
         out["comparison"].append({
             "valve": valve, "speed_up_cpu": row_c["cpu_seconds"] / row_w["cpu_seconds"],
             "max_rel_diff_effective_flow_area": float(np.max(np.abs(
                 warm.effective_flow_area_m2[1:] / cold.effective_flow_area_m2[1:] - 1.0))),
             "max_rel_diff_effective_force_area": float(np.max(np.abs(
                 warm.effective_force_area_m2 / cold.effective_force_area_m2 - 1.0)))})
-    per_lift = max(t["cpu_seconds_per_lift"] for t in out["tables"] if t["warm_start"])
+    warm_rows = [t for t in out["tables"] if t["warm_start"]] or out["tables"]
+    per_lift = max(t["cpu_seconds_per_lift"] for t in warm_rows)
     out["targets"] = {"cpu_seconds_per_lift": TARGET_S}
-    out["met"] = {"cpu_seconds_per_lift": bool(per_lift <= TARGET_S)}
+    out["met"] = {"cpu_seconds_per_lift": bool(per_lift <= TARGET_S),
+                  "cpu_seconds_every_lift": bool(max(
+                      x for t in warm_rows for x in t["cpu_seconds_each_lift"]) <= TARGET_S)}
     text = json.dumps(out, indent=2)
-    with open(TABLE_JSON + ".tmp", "w") as fh:
+    path = _option(argv, "--out", TABLE_JSON)
+    with open(path + ".tmp", "w") as fh:
         fh.write(text + "\n")
-    os.replace(TABLE_JSON + ".tmp", TABLE_JSON)
+    os.replace(path + ".tmp", path)
     print(text)
     return 0
 
 
 def main(argv) -> int:
     if "--table" in argv:
-        return table_main()
+        return table_main(argv)
     quick = "--quick" in argv
-    repeats = int(argv[argv.index("--repeats") + 1]) if "--repeats" in argv else 1
+    repeats = int(_option(argv, "--repeats", "1"))
+    valves = _option(argv, "--valves", ",".join(VALVES)).split(",")
+    kinds = _option(argv, "--sections", "axisymmetric,planar").split(",")
+    lifts = [float(x) for x in _option(argv, "--h-over-rp", ",".join(map(str, H_OVER_RP)))
+             .split(",")]
     if quick:
         cases = [("suction", "axisymmetric", 0.05)]
     else:
-        cases = [(v, k, x) for v in VALVES for k in ("axisymmetric", "planar") for x in H_OVER_RP]
+        cases = [(v, k, x) for v in valves for k in kinds for x in lifts]
     load0 = os.getloadavg()[0]
     rows = [_row(v, k, x, repeats) for v, k, x in cases]
-    conv = None if quick else _convergence(0.2)
+    conv = None if quick or "--no-convergence" in argv else _convergence(0.2)
     ok = [r for r in rows if r["converged"]]
     worst = max((r["cpu_seconds_min"] for r in ok), default=float("nan"))
     out = {
         "benchmark": "cfd navier_stokes backend at Re 500, default valves, default mesh",
-        "reynolds_number": RE, "cores": 1, "load_average_1min_start": load0,
+        "reynolds_number": RE, "cores": 1, "linear_solver": _linear_solver(),
+        "load_average_1min_start": load0,
         "lifts": rows,
         "mesh_convergence": conv,
         "figures": {"max_cpu_seconds_per_lift": worst, "converged": len(ok),

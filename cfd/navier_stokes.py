@@ -68,6 +68,11 @@ RETRY_GRAD_DIV = 3.0
 #: continuation in lift (warm start), lift ratio of one Newton step: first, largest, smallest
 #: (below it the lift is solved cold); docs/cfd.md "Warm start"
 WARM_LIFT_RATIO = (1.15, 1.35, 1.04)
+#: factorisations a Newton solve of one lift step may take: a step from a good predictor
+#: converges in 1-4, one that needs more is failing (docs/cfd.md "Warm start")
+WARM_MAX_FACTORISATIONS = 6
+#: failed lift steps after which a lift is solved cold (1: give up at the first failure)
+WARM_FAILURES = 1
 WALL_TAGS = ("wall", "seat", "reed")
 SYMMETRY_TAGS = ("symmetry", "axis")
 
@@ -318,15 +323,19 @@ def _warm_solve(section, warm_from, mesh, grad_div, setup):
     """Continuation in lift at the target Re from ``warm_from = (solution, lift_m)``: Newton
     from the transferred state at each lift step; the steps are chosen adaptively in log(h)
     (first ``WARM_LIFT_RATIO[0]``, grown by 1.5 after a converged step up to
-    ``WARM_LIFT_RATIO[1]``, halved after a failed one down to ``WARM_LIFT_RATIO[2]``). ``None``
-    when the steps become too small (the caller solves cold)."""
+    ``WARM_LIFT_RATIO[1]``, halved after a failed one down to ``WARM_LIFT_RATIO[2]``), each
+    Newton solve capped at ``WARM_MAX_FACTORISATIONS``. ``None`` (the caller solves cold)
+    after ``WARM_FAILURES`` failed steps or when the steps become too small."""
     old, h_old = warm_from
     h_new = float(section.lift_m)
     if not (old is not None and h_old > 0.0 and old.reynolds_number == setup.reynolds_number):
         return None
     first, largest, smallest = (math.log(r) for r in WARM_LIFT_RATIO)
     target = math.log(h_new / h_old)
-    sol, done, step, steps, total = old, 0.0, first, 0, 0
+    sol, done, step, steps, total, failures = old, 0.0, first, 0, 0, 0
+    options = setup.options or NewtonOptions()
+    options = replace(options, max_iterations=min(options.max_iterations,
+                                                  WARM_MAX_FACTORISATIONS))
     while abs(target - done) > 1e-12:
         nxt = done + math.copysign(min(step, abs(target - done)), target)
         last = abs(target - nxt) <= 1e-12
@@ -336,11 +345,12 @@ def _warm_solve(section, warm_from, mesh, grad_div, setup):
         problem = _problem(pmesh.mesh, setup.axi, setup.port_half, grad_div)
         trial = core.solve_from(problem, setup.reynolds_number,
                                 partial(transfer, sol, h_from / setup.d, lift / setup.d),
-                                options=setup.options)
+                                options=options)
         steps += 1
         if trial is None:
             step *= 0.5
-            if step < smallest:
+            failures += 1
+            if step < smallest or failures >= WARM_FAILURES:
                 logger.info("%s: continuation in lift from %.4g mm stalled at %.4g mm; "
                             "solving cold", setup.where, h_old * 1e3, h_from * 1e3)
                 return None

@@ -3,13 +3,14 @@
 What is checked, and against what
 - Each solver solves a Newton Jacobian (random state, backflow outlet, axisymmetric weights)
   to round-off: relative residual |J x - b| / |b| <= 1e-10 (a backward-stable LU of a matrix
-  with condition ~1e6-1e8 leaves ~1e-13; measured 1e-14 to 3e-13).
+  with condition ~1e6-1e8 leaves ~1e-13; measured 1.2e-15 SuperLU, 4e-16 PARDISO).
 - PARDISO keeps the symbolic analysis of the first matrix for later matrices of the same
   pattern: a second Jacobian (another state) is solved as accurately, and a factorisation
   replaced by a newer one refuses to solve instead of answering with the wrong matrix.
 - The converged Newton state does not depend on the solver: lid-driven cavity at Re 100 with
   both, velocities within 1e-8 (Newton stops when the update is below 1e-9,
-  ``NewtonOptions.tolerance``, and converges quadratically; measured ~1e-14).
+  ``NewtonOptions.tolerance``, and converges quadratically; measured 3.3e-16, 3 factorisations
+  each).
 """
 
 from __future__ import annotations

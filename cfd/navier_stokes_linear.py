@@ -9,7 +9,7 @@ tree) does it once per problem and only repeats the numeric factorisation per Ne
   dissection ordering, once; phase 22, numeric factorisation, per Jacobian; phase 33, solves).
   Scaling and matching are on (MKL's defaults for real unsymmetric matrices), small pivots are
   perturbed (1e-13) and each solve does MKL's default iterative refinement, so a solve is as
-  accurate as SuperLU's (tests/cfd/test_navier_stokes_core.py).
+  accurate as SuperLU's (tests/cfd/test_navier_stokes_linear.py). MKL runs on one thread.
 - ``"superlu"``: ``scipy.sparse.linalg.splu`` (COLAMD, threshold partial pivoting); scipy cannot
   reuse the analysis, so every Jacobian is ordered and factorised anew.
 - ``"auto"``: PARDISO when ``pypardiso`` imports (and finds MKL), else SuperLU.
@@ -20,6 +20,7 @@ only round-off in the converged state (docs/cfd.md, "Time per lift").
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import os
 
@@ -92,6 +93,9 @@ def _pardiso_solver():
     solver found is set there, so later solvers load it directly."""
     solver = _pardiso_class()(mtype=11)
     os.environ.setdefault("PYPARDISO_MKL_RT", solver.libmkl._name)
+    # one MKL thread: bit-reproducible factorisations, and a table's workers own one core
+    # each (MKL is used by nothing else here: numpy and scipy bring their own BLAS)
+    solver.libmkl.MKL_Set_Num_Threads(ctypes.c_int(1))
     return solver
 
 

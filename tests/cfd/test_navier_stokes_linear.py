@@ -61,6 +61,8 @@ def test_each_solver_solves_newton_jacobians_to_round_off(name):
     if name == "pardiso":
         with pytest.raises(LinearSolverError, match="after a newer one"):
             first.solve(b)
+        # one MKL thread (bit-reproducible factorisations, one core per table worker)
+        assert system.linear._solver.libmkl.MKL_Get_Max_Threads() == 1
     system.linear.close()
 
 

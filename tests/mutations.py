@@ -213,6 +213,12 @@ MUTATIONS: tuple[Mutation, ...] = (
              "return float(per_depth) * math.pi * port_diameter_m / 2.0",
              "return float(per_depth) * math.pi * port_diameter_m",
              "2D -> 3D rule: full instead of half port perimeter", ("tests/cfd",)),
+    Mutation("pardiso_stale_factors", "cfd/navier_stokes_linear.py",
+             "            self._pattern = pattern\n        self._call(22, A,",
+             "            self._pattern = pattern\n            self._call(22, A,",
+             "PARDISO refactorises only when the pattern changes: later Jacobians of a mesh "
+             "are solved with the first one's factors",
+             ("tests/cfd/test_navier_stokes_linear.py",)),
     Mutation("gap_mach_flux_exponent", "cfd/compressible.py",
              "* (1.0 + 0.5 * (k - 1.0) * mach * mach) ** (-(k + 1.0) / (2.0 * (k - 1.0))))",
              "* (1.0 + 0.5 * (k - 1.0) * mach * mach) ** (-(k + 1.0) / (2.0 * k)))",

@@ -492,25 +492,53 @@ def _first_event(t, h, rc, flags, P, g0, g1, yd, yt, aux, gtmp, br):
 
 
 @kernel_inline
-def _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P, yd, yt, aux):
-    """Samples on the uniform crank-angle grid up to t_stop; returns the next sample index."""
-    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
+def _record_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, rec_t, rec_c,
+                    which, nrec):
+    """The sample times on the uniform crank-angle grid up to t_stop, and the step that holds
+    them (its start, size, valve flags and dense-output coefficients, one record per step
+    with samples: at most one per sample), for :func:`fill_samples`. Returns the next sample
+    index and the record count."""
     n_out = samples.shape[0]
+    first = True
     while next_out < n_out:
         t_out = t0 + period * next_out / n_out
         if t_out > t_stop:
             break
-        D.dense(rc, (t_out - t) / h, yd)
-        evaluate(t_out, yd, flags, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt,
-                 aux)
+        if first:
+            rec_t[nrec, 0], rec_t[nrec, 1] = t, h
+            rec_t[nrec, 2], rec_t[nrec, 3] = flags[0], flags[1]
+            for r in range(rc.shape[0]):
+                for i in range(rc.shape[1]):
+                    rec_c[nrec, r, i] = rc[r, i]
+            nrec += 1
+            first = False
         samples[next_out, 0] = t_out
-        for c in range(N_AUX):
-            samples[next_out, 1 + c] = aux[c]
-        samples[next_out, S_STATES] = flags[0] * STATE_CODE + flags[1]
-        for i in range(yd.size):
-            samples[next_out, N_SAMPLE + i] = yd[i]
+        which[next_out] = nrec - 1
         next_out += 1
-    return next_out
+    return next_out, nrec
+
+
+@kernel
+def fill_samples(samples, j0, j1, rec_t, rec_c, which, P, fl, yd, yt, aux):
+    """Samples ``j0 .. j1 - 1`` of a revolution from its step records
+    (:func:`_record_samples`): the dense output at the sample time and the right-hand side's
+    auxiliary values there, with the flags the valves had during that step. The same floats
+    the step loop would have written at once (the same coefficients, fraction and arrays);
+    filled afterwards, a revolution that is not the last one needs only its first sample."""
+    geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace = P
+    for j in range(j0, j1):
+        r = int(which[j])
+        t, h = rec_t[r, 0], rec_t[r, 1]
+        fl[0], fl[1] = rec_t[r, 2], rec_t[r, 3]
+        t_out = samples[j, 0]
+        D.dense(rec_c[r], (t_out - t) / h, yd)
+        evaluate(t_out, yd, fl, geo, gp, tab, cyl, bnd, pl, vp, modes, ft, pres, trace, yt,
+                 aux)
+        for c in range(N_AUX):
+            samples[j, 1 + c] = aux[c]
+        samples[j, S_STATES] = fl[0] * STATE_CODE + fl[1]
+        for i in range(yd.size):
+            samples[j, N_SAMPLE + i] = yd[i]
 
 
 @kernel_inline
@@ -541,31 +569,79 @@ def _switch(side, k, t, y, flags, P, ev, nev, k1, aux, g0):
     return nev
 
 
-def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out):
+class RevolutionWork:
+    """The arrays of one revolution (work arrays, samples, event log, step records), kept
+    across the revolutions of one solve so that each revolution allocates nothing."""
+
+    def __init__(self, ny: int, n_out: int, nmax: int):
+        self.ny, self.n_out = ny, n_out
+        self.W = D.workspace(ny) + (np.zeros(N_AUX), np.zeros(N_AUX), np.zeros(N_EVENTS),
+                                    np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(5))
+        self.samples = np.zeros((n_out, N_SAMPLE + ny))
+        self.ev = np.zeros((EVENT_LOG_ROWS, EV_Q + 2 * nmax))
+        self.counters = np.zeros(6)
+        self.rec_t = np.zeros((n_out, 4))
+        self.rec_c = np.zeros((n_out, 5, ny))
+        self.which = np.zeros(n_out)
+        self.flags = np.zeros(2)
+        self._logged = 0
+
+    def fits(self, ny: int, n_out: int, nmax: int) -> bool:
+        return (self.ny, self.n_out, self.ev.shape[1]) == (ny, n_out, EV_Q + 2 * nmax)
+
+    def reset(self) -> None:
+        """Back to the state of fresh arrays where the step loop reads before it writes
+        (the stage rows: zeros, see rom._dopri.workspace) and in the rows of the event log
+        the last revolution wrote (a valve with fewer modes leaves columns unwritten)."""
+        for a in self.W:
+            a.fill(0.0)
+        self.ev[:self._logged] = 0.0
+        self.counters.fill(0.0)
+
+    def fill(self, P, j0: int, j1: int) -> None:
+        """Samples ``j0 .. j1 - 1`` of the last revolution (:func:`fill_samples`); ``P``:
+        the arrays that revolution was integrated with."""
+        _ks, yt, _y1, yd, _rc, aux = self.W[:6]
+        fill_samples(self.samples, j0, j1, self.rec_t, self.rec_c, self.which, P, self.flags,
+                     yd, yt, aux)
+
+
+def integrate_revolution(t0, y0, flags, P, atol, rtol, hmax, n_out, *, work=None,
+                         fill=True):
     """Integrate one revolution from t0; returns y, flags, samples, event log and counters
     (steps, RHS calls, rejected steps, events, samples, 1 if the revolution completed).
 
-    The arrays are allocated here, in Python; the compiled step loop (:func:`_revolution`)
-    allocates nothing. ``flags`` is changed in place (and returned)."""
+    The arrays are allocated here, in Python (or reused from ``work``, a
+    :class:`RevolutionWork`); the compiled step loop (:func:`_revolution`) allocates nothing.
+    ``flags`` is changed in place (and returned). ``fill=False``: only the first sample and
+    the sample times are written; ``work.fill(P, 1, n_out)`` writes the others later, the
+    same floats. The samples and the event log are ``work``'s arrays (views), valid until
+    its next revolution."""
     ny = y0.size
+    nmax = P[7].shape[1]
+    if work is None or not work.fits(ny, n_out, nmax):
+        work = RevolutionWork(ny, n_out, nmax)
+    else:
+        work.reset()
     y = np.array(y0, dtype=np.float64)
-    W = D.workspace(ny) + (np.zeros(N_AUX), np.zeros(N_AUX), np.zeros(N_EVENTS),
-                           np.zeros(N_EVENTS), np.zeros(N_EVENTS), np.zeros(5))
-    samples = np.zeros((n_out, N_SAMPLE + ny))
-    ev = np.zeros((EVENT_LOG_ROWS, EV_Q + 2 * P[7].shape[1]))
-    counters = np.zeros(6)
-    _revolution(float(t0), y, flags, P, W, atol, float(rtol), float(hmax), samples, ev,
-                counters)
-    return y, flags, samples, ev[:min(int(counters[3]), ev.shape[0])], counters
+    counters = work.counters
+    _revolution(float(t0), y, flags, P, work.W, atol, float(rtol), float(hmax),
+                work.samples, work.ev, counters, work.rec_t, work.rec_c, work.which)
+    work._logged = min(int(counters[3]), work.ev.shape[0])
+    done = int(counters[4])
+    work.fill(P, 0, done if fill else min(done, 1))
+    return y, flags, work.samples, work.ev[:work._logged], counters
 
 
 @kernel
-def _revolution(t0, y, flags, P, W, atol, rtol, hmax, samples, ev, counters):
-    """The step loop of one revolution on the work arrays W (see integrate_revolution)."""
+def _revolution(t0, y, flags, P, W, atol, rtol, hmax, samples, ev, counters, rec_t, rec_c,
+                which):
+    """The step loop of one revolution on the work arrays W (see integrate_revolution); the
+    samples are recorded (times and steps), :func:`fill_samples` evaluates them."""
     ks, yt, y1, yd, rc, aux, aux1, g0, g1, gtmp, br = W
     period = 2.0 * math.pi / P[0][GEO_OMEGA]
     t_end = t0 + period
-    nev, n_rhs, n_steps, n_reject, next_out = 0, 1, 0, 0, 0
+    nev, n_rhs, n_steps, n_reject, next_out, nrec = 0, 1, 0, 0, 0, 0
     t = t0
     _restart(t, y, flags, P, ks[0], aux, g0)
     nev = _release_pulled(t, y, flags, P, ev, nev, ks[0], aux, g0)
@@ -589,8 +665,8 @@ def _revolution(t0, y, flags, P, W, atol, rtol, hmax, samples, ev, counters):
         t_stop = t + h if i_ev < 0 else t + s_ev * h
         nev = log_extrema(t, h, 1.0 if i_ev < 0 else s_ev, rc, y, flags, P[6], P[7], ev, nev,
                           yd)
-        next_out = _write_samples(samples, next_out, t0, period, t, h, t_stop, rc, flags, P,
-                                  yd, yt, aux)
+        next_out, nrec = _record_samples(samples, next_out, t0, period, t, h, t_stop, rc,
+                                         flags, rec_t, rec_c, which, nrec)
         if i_ev < 0:
             t, h = D.accept(t, h, err, y, y1, ks, g0, g1)
             continue

@@ -490,14 +490,19 @@ def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None,
     prev, slow = None, None
     change = float("inf")
     t0 = time.perf_counter()
+    # the revolutions' arrays, reused from one to the next
+    work = K.RevolutionWork(ny, inputs.solver.output_points, arr.modes.shape[1])
     for cycle in range(1, inputs.solver.max_cycles + 1):
         y_start = y.copy()
         y_start[oq:] = 0.0
         if flags[1] == K.IDEAL_OPEN:  # an ideal discharge valve closes at TDC
             flags[1] = K.IDEAL_CLOSED
+        # the revolution's own arrays: the discharge back-state below changes arr.bnd, and
+        # the last revolution's samples are filled after the loop with the arrays it had
+        kernel = _revolution_arrays(arr)
         y_end, flags, samples, impacts, counters = K.integrate_revolution(
-            0.0, y_start, flags, arr.kernel, arr.atol, inputs.solver.relative_tolerance,
-            arr.hmax, inputs.solver.output_points)
+            0.0, y_start, flags, kernel, arr.atol, inputs.solver.relative_tolerance,
+            arr.hmax, inputs.solver.output_points, work=work, fill=False)
         if counters[5] < 1:
             raise ConvergenceError(
                 f"cycle {cycle}: the integrator stalled at crank angle "
@@ -539,8 +544,17 @@ def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None,
             f"no periodic steady state after {inputs.solver.max_cycles} revolutions "
             f"(last relative change {change:.2e} > periodic_tolerance {tol:.1e}); "
             "raise solver.max_cycles or check the valves")
+    work.fill(kernel, 1, int(counters[4]))   # the last revolution's other samples
     wall = time.perf_counter() - t0
-    return _post_process(inputs, arr, samples, y_end, flags, impacts, counters, cycle, wall)
+    return _post_process(inputs, arr, samples, y_end, flags, impacts.copy(), counters, cycle,
+                         wall)
+
+
+def _revolution_arrays(arr: _Arrays) -> tuple:
+    """The kernel's arrays for one revolution, with a copy of the boundary vector (which the
+    periodic loop updates after each revolution)."""
+    kernel = arr.kernel
+    return kernel[:4] + (kernel[4].copy(),) + kernel[5:]
 
 
 #: Aitken steps on the slow states in the shell-balance iteration (docs/calibration.md);

@@ -288,10 +288,7 @@ def _arrays(inp: CycleInputs) -> _Arrays:
                     inp.piston_gap_m, inp.piston_length_m])
     rating = gas.rating
     ps, pd = rating.suction_pressure_pa, rating.discharge_pressure_pa
-    rho_s, _u_s, h_s = gas.inlet_state()
-    h_d = _discharge_enthalpy_guess(inp)
-    rho_d, _u_d = gas.state_ph(pd, h_d)
-    bnd = np.array([ps, rho_s, h_s, pd, rho_d, h_d])
+    bnd = _boundary(inp)
     pl = np.zeros((2, 5))
     for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
         if plen is not None:
@@ -326,7 +323,36 @@ def _arrays(inp: CycleInputs) -> _Arrays:
     vp = np.array([_valve_rows(v, prescribed[k], traces[k], 720, (ps, pd)[k])
                    for k, v in enumerate(valves)])
     ns, nd = len(inp.suction.modes), len(inp.discharge.modes)
-    os_, od, op, oq, ny = (int(a) for a in K.layout(ns, nd))
+    hmax = np.radians(inp.solver.max_step_deg) / omega
+    return _Arrays(geo, gas.params, gas.tables, cyl, bnd, pl, vp, np.ascontiguousarray(modes),
+                   np.ascontiguousarray(ft), pres, trace, _absolute_tolerances(inp, pl),
+                   hmax, ns, nd)
+
+
+def _boundary(inp: CycleInputs) -> np.ndarray:
+    """The boundary vector: suction-side source state (the cylinder-inlet gas) and the
+    discharge back state's first guess (rom._kernels ``B_*``)."""
+    gas = inp.gas
+    ps, pd = gas.rating.suction_pressure_pa, gas.rating.discharge_pressure_pa
+    rho_s, _u_s, h_s = gas.inlet_state()
+    h_d = _discharge_enthalpy_guess(inp)
+    rho_d, _u_d = gas.state_ph(pd, h_d)
+    return np.array([ps, rho_s, h_s, pd, rho_d, h_d])
+
+
+def _for_inlet(arr: _Arrays, inp: CycleInputs) -> _Arrays:
+    """``arr`` for the inlet state of ``inp.gas`` (the gas parameters, the boundary and the
+    absolute tolerances; the rest does not depend on it): what :func:`_arrays` would build."""
+    return replace(arr, gp=inp.gas.params, tab=inp.gas.tables, bnd=_boundary(inp),
+                   atol=_absolute_tolerances(inp, arr.pl))
+
+
+def _absolute_tolerances(inp: CycleInputs, pl: np.ndarray) -> np.ndarray:
+    """Per-component absolute tolerances: the relative tolerance times a typical size."""
+    kin, valves = inp.kinematics, (inp.suction, inp.discharge)
+    rho_s, _u_s, h_s = inp.gas.inlet_state()
+    os_, od, op, oq, ny = (int(a) for a in K.layout(len(inp.suction.modes),
+                                                      len(inp.discharge.modes)))
     rtol = inp.solver.relative_tolerance
     m_typ = rho_s * (kin.clearance_volume_m3 + kin.swept_volume_m3)
     atol = np.zeros(ny)
@@ -342,9 +368,7 @@ def _arrays(inp: CycleInputs) -> _Arrays:
             atol[op + 3 * k] = rtol * rho_s * pl[k, 1]
             atol[op + 3 * k + 1] = rtol * rho_s * pl[k, 1] * abs(h_s)
             atol[op + 3 * k + 2] = rtol * m_typ * inp.speed_hz
-    hmax = np.radians(inp.solver.max_step_deg) / omega
-    return _Arrays(geo, gas.params, gas.tables, cyl, bnd, pl, vp, np.ascontiguousarray(modes),
-                   np.ascontiguousarray(ft), pres, trace, atol, hmax, ns, nd)
+    return atol
 
 
 def _discharge_enthalpy_guess(inp: CycleInputs) -> float:
@@ -457,7 +481,7 @@ def _balance_step(inp: CycleInputs, arr: _Arrays, q):
                           _inlet_cap(bal)))
     inp = replace(inp, gas=with_inlet_temperature(inp.gas, t_new))
     back = arr.bnd[[K.B_RHOD, K.B_HD]].copy()
-    arr = _arrays(inp)
+    arr = _for_inlet(arr, inp)
     arr.bnd[[K.B_RHOD, K.B_HD]] = back
     return inp, arr, False
 

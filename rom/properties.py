@@ -18,6 +18,7 @@ the cylinder-inlet state, ``T = p / (rho R)``; the energy equation is carried bu
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import metadata
@@ -250,6 +251,22 @@ def _inlet_values(st, CP, ps, inlet_temperature_k) -> dict:
     )
 
 
+_STATES = threading.local()
+
+
+def _reused_state(CP, fluid: str):
+    """A CoolProp HEOS state of ``fluid`` kept per thread for :func:`with_inlet_temperature`,
+    which the shell balance calls after every revolution: making a state costs about ten
+    times the (p, T) update. A (p, T) update does not depend on the state's earlier inputs
+    (tests/rom/test_rating.py compares it with a fresh state's)."""
+    states = getattr(_STATES, "by_fluid", None)
+    if states is None:
+        states = _STATES.by_fluid = {}
+    if fluid not in states:
+        states[fluid] = CP.AbstractState("HEOS", fluid)
+    return states[fluid]
+
+
 def with_inlet_temperature(gas: GasModel, inlet_temperature_k: float) -> GasModel:
     """The same gas model (same tables) with another cylinder-inlet temperature: the
     inlet properties and parameters are re-evaluated, the tables reused (they cover the
@@ -260,7 +277,7 @@ def with_inlet_temperature(gas: GasModel, inlet_temperature_k: float) -> GasMode
 
     r = gas.rating
     try:
-        st = CP.AbstractState("HEOS", gas.fluid)
+        st = _reused_state(CP, gas.fluid)
         values = _inlet_values(st, CP, r.suction_pressure_pa, inlet_temperature_k)
     except ValueError as exc:
         raise ModelError(f"refrigerant {gas.fluid!r}: CoolProp cannot evaluate the "

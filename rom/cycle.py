@@ -644,10 +644,16 @@ def _check_inputs(inp: CycleInputs) -> None:
 # post-processing
 
 
-def _cyclic_loss(p, p_ref, volume, sign):
-    dv = np.diff(np.append(volume, volume[0]))
-    pm = 0.5 * (p + np.roll(p, -1))
+def _cyclic_loss(pm, p_ref, dv, sign):
+    """Valve loss per revolution [J]: the pressure difference beyond the side pressure
+    ``p_ref`` over the volume change, on the samples' midpoint rule (``pm``, ``dv``:
+    :func:`_midpoints`)."""
     return float(np.sum(np.maximum(sign * (p_ref - pm), 0.0) * dv * sign))
+
+
+def _midpoints(p, volume):
+    """Mean pressure and volume change of each sampling interval (the last one wraps)."""
+    return 0.5 * (p + np.roll(p, -1)), np.diff(np.append(volume, volume[0]))
 
 
 def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wall):
@@ -745,7 +751,8 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
     m_out = q[K.Q_MD_FWD] - q[K.Q_MD_BACK] + q[K.Q_MLEAK]
     energy_in = q[K.Q_WORK] + q[K.Q_HEAT] + q[K.Q_HS]
     energy_out = q[K.Q_HD] + q[K.Q_HLEAK] + du
-    work_trapz = -float(np.sum(0.5 * (p + np.roll(p, -1)) * np.diff(np.append(volume, volume[0]))))
+    pm, dv = _midpoints(p, volume)
+    work_trapz = -float(np.sum(pm * dv))
     return CycleFigures(
         eer_btu_per_wh=BTU_PER_WH * cop, cop=cop, cooling_capacity_w=capacity,
         mass_flow_kg_s=mdot, indicated_power_w=w_ind, shaft_power_w=shaft,
@@ -762,8 +769,8 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
         mass_balance_error=abs(m_in - m_out) / max(abs(m_in), 1e-300),
         energy_balance_error=abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300),
         indicated_work_quadrature_error=abs(work_trapz - q[K.Q_WORK]) / abs(q[K.Q_WORK]),
-        suction_valve_loss_w=f * _cyclic_loss(p, p_up.mean(), volume, +1),
-        discharge_valve_loss_w=f * _cyclic_loss(p, p_dn.mean(), volume, -1),
+        suction_valve_loss_w=f * _cyclic_loss(pm, p_up.mean(), dv, +1),
+        discharge_valve_loss_w=f * _cyclic_loss(pm, p_dn.mean(), dv, -1),
         integration_wall_time_s=wall)
 
 

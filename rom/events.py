@@ -43,23 +43,29 @@ def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     A peak is the last sample of a run of equal samples higher than the runs on both sides
     (a run at either end is none). Its prominence is its height above the higher of the two
     lowest samples reached walking left and right until a strictly higher sample (or the
-    end). The walks' bounds come from one comparison of every sample with every peak
-    (numpy) when that matrix is small, else from monotonic stacks (:func:`_higher_bounds`);
-    both give the same indices, so the same floats."""
+    end). The walks need only the turning points of the trace (:func:`_turning_points`): a
+    walk's lowest sample is a local minimum or an end, and it stops on the slope up to the
+    first higher maximum or end; so they run on those, the same samples, the same floats.
+    Their bounds come from one comparison of every turning point with every peak (numpy)
+    when that matrix is small, else from monotonic stacks (:func:`_higher_bounds`); both
+    give the same indices."""
     arr = np.asarray(x, dtype=float)
-    n = arr.size
-    peaks = _peak_indices(arr)
+    ends = _run_ends(arr)
+    peaks = _peak_indices(arr, ends)
     if not peaks.size:
         return peaks, np.zeros(0)
-    if peaks.size * n <= _MATRIX_BOUNDS_MAX:
-        lo, hi = _peak_bounds(arr, peaks)
+    turns = _turning_points(arr, ends)
+    v = arr[turns]
+    at = np.searchsorted(turns, peaks)      # the peaks among the turning points
+    if at.size * v.size <= _MATRIX_BOUNDS_MAX:
+        lo, hi = _peak_bounds(v, at)
     else:
-        lo_all, hi_all = _higher_bounds(arr.tolist())
-        lo, hi = [lo_all[p] for p in peaks], [hi_all[p] for p in peaks]
+        lo_all, hi_all = _higher_bounds(v.tolist())
+        lo, hi = [lo_all[p] for p in at], [hi_all[p] for p in at]
     prom = np.zeros(peaks.size)
-    for k, p in enumerate(peaks.tolist()):
+    for k, p in enumerate(at.tolist()):
         left, right = lo[k], hi[k]
-        prom[k] = arr[p] - max(arr[left:p + 1].min(), arr[p:right + 1].min())
+        prom[k] = v[p] - max(v[left:p + 1].min(), v[p:right + 1].min())
     return peaks, prom
 
 
@@ -67,12 +73,28 @@ def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _MATRIX_BOUNDS_MAX = 1 << 18
 
 
-def _peak_indices(arr: np.ndarray) -> np.ndarray:
+def _run_ends(arr: np.ndarray) -> np.ndarray:
+    """Index of the last sample of each run of equal samples."""
+    return np.append(np.flatnonzero(arr[1:] != arr[:-1]), arr.size - 1)
+
+
+def _turning_points(arr: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """The run ends that are local maxima or minima of the runs, and the first and last run
+    (all runs when a sample is not finite: no shortcut then)."""
+    v = arr[ends]
+    if v.size < 3 or not np.isfinite(v).all():
+        return ends
+    up = v[1:] > v[:-1]
+    turn = np.flatnonzero(up[1:] != up[:-1]) + 1
+    return ends[np.concatenate([[0], turn, [v.size - 1]])]
+
+
+def _peak_indices(arr: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:
     """Indices of the local maxima (a plateau: its last sample; module's definition)."""
     n = arr.size
     if n < 3:
         return np.zeros(0, dtype=int)
-    ends = np.append(np.flatnonzero(arr[1:] != arr[:-1]), n - 1)  # last sample of each run
+    ends = _run_ends(arr) if ends is None else ends
     v = arr[ends]
     inner = (v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])
     return ends[1:-1][inner].astype(int)
@@ -325,5 +347,8 @@ def located_opening_deg(lift_m: np.ndarray, velocity_m_s: np.ndarray, *, start_d
     lo, hi = grid[max(k - 1, 0)], grid[k]
     for _ in range(60):                           # bisection to ~1e-18 of the interval
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if hermite(mid) <= threshold_m else (lo, mid)
+        bracket = (mid, hi) if hermite(mid) <= threshold_m else (lo, mid)
+        if bracket == (lo, hi):   # at the resolution of doubles: every later step is this one
+            break
+        lo, hi = bracket
     return float((a_deg + hi * (b_deg - a_deg)) % 360.0)

@@ -66,6 +66,13 @@ def _traces():
     yield np.array([3.0, 3.0, 1.0, 3.0, 3.0])           # plateaus at both ends: no peak
     yield np.ones(7)
     yield np.array([1.0, 2.0])
+    yield np.array([2.0, 1.0, 0.5, 0.7, 0.6, 3.0, 0.1, 2.9, 1.0])   # higher ends, slopes
+    # a fluttering reed: decaying oscillation on a lift hump, clipped at the seat, sampled
+    # like the cycle's output (1440 samples), with a bounce plateau at the stop lift
+    t = np.linspace(0.0, 1.0, 1440, endpoint=False)
+    hump = np.sin(np.pi * np.clip((t - 0.2) / 0.5, 0, 1))
+    flutter = 0.4 * np.exp(-6 * t) * np.sin(2 * np.pi * 23 * t)
+    yield np.minimum(np.maximum(hump + flutter, 0.0), 1.1) * 2e-3
 
 
 @pytest.mark.parametrize("x", list(_traces()), ids=lambda x: f"n{x.size}")

@@ -21,9 +21,11 @@ from rom.errors import ConvergenceError, ModelError
 from rom.events import (
     CLOSED_FRACTION,
     ValveEvents,
+    among,
     entitlement_lifts,
     located_opening_deg,
     logged_counts,
+    rolled,
     valve_events,
 )
 from rom.impacts import life_figures, valve_impacts
@@ -653,7 +655,7 @@ def _cyclic_loss(pm, p_ref, dv, sign):
 
 def _midpoints(p, volume):
     """Mean pressure and volume change of each sampling interval (the last one wraps)."""
-    return 0.5 * (p + np.roll(p, -1)), np.diff(np.append(volume, volume[0]))
+    return 0.5 * (p + rolled(p, 1)), np.diff(np.append(volume, volume[0]))
 
 
 def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wall):
@@ -777,8 +779,8 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
 def _valve_summary(inp, k, v, ev, fl, loss, impacts, s, q, offset) -> ValveSummary:
     """Per-valve figures: events, impact speeds from the event log, stress, flows."""
     mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
-    seat = mine[np.isin(mine[:, 2], _D.SEAT_EVENTS), 3] if mine.size else np.zeros(0)
-    stop = mine[np.isin(mine[:, 2], _D.STOP_EVENTS), 3] if mine.size else np.zeros(0)
+    seat = mine[among(mine[:, 2], _D.SEAT_EVENTS), 3] if mine.size else np.zeros(0)
+    stop = mine[among(mine[:, 2], _D.STOP_EVENTS), 3] if mine.size else np.zeros(0)
     peak_stress, margin = _peak_stress(v, _modal_history(s, offset, len(v.modes)))
     back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
     fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
@@ -849,7 +851,7 @@ def _seat_arrivals(impacts, k, n, period):
     log holds for the revolution sampled at ``n`` points."""
     mask = np.zeros(n, dtype=bool)
     if impacts.size:
-        rows = impacts[(impacts[:, 1] == k) & np.isin(impacts[:, 2], _D.SEAT_EVENTS)]
+        rows = impacts[(impacts[:, 1] == k) & among(impacts[:, 2], _D.SEAT_EVENTS)]
         mask[np.rint(np.mod(rows[:, 0] / period, 1.0) * n).astype(int) % n] = True
     return mask
 

@@ -137,7 +137,7 @@ def _closed_runs(closed: np.ndarray) -> list[tuple[int, int]]:
     if closed.all():
         return [(0, n)]
     start = int(np.argmin(closed))  # an open sample: runs do not wrap past it
-    return [((start + i) % n, j - i) for i, j in _open_runs(~np.roll(closed, -start))]
+    return [((start + i) % n, j - i) for i, j in _open_runs(~rolled(closed, start))]
 
 
 def _open_runs(closed: np.ndarray) -> list[tuple[int, int]]:
@@ -167,8 +167,8 @@ def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> Valve
                            "the valve never seats", 0, None, None, None, None)
     s, length = max(runs, key=lambda r: r[1])
     w0 = (s + length // 2) % n
-    xw = np.roll(x, -w0)
-    cw = np.roll(closed, -w0)
+    xw = rolled(x, w0)
+    cw = rolled(closed, w0)
     i_o = int(np.argmax(~cw))
     i_m = int(np.argmax(xw >= peak))
     peaks, prom = prominences(xw)
@@ -203,6 +203,14 @@ def entitlement_lifts(lift_m: np.ndarray, events: ValveEvents) -> dict[str, np.n
     io[o:r + 1] = peak
     back = events.window_start
     return {"no_flutter": np.roll(nf, back), "instantaneous_opening": np.roll(io, back)}
+
+
+def rolled(x: np.ndarray, start: int) -> np.ndarray:
+    """``np.roll(x, -start)`` of a 1-D array: the samples from ``start`` on, then the ones
+    before it (the same array, without roll's general set-up, which a sweep point paid about
+    ten times)."""
+    k = int(start) % x.size if x.size else 0
+    return np.concatenate((x[k:], x[:k]))
 
 
 def among(values: np.ndarray, kinds) -> np.ndarray:
@@ -292,10 +300,12 @@ def logged_counts(log: np.ndarray, k: int, *, window_start_s: float, period_s: f
     i_c = after[0] if after.size else seq.size - 1
     osc = int(np.sum((big >= i_o) & (big <= i_c)))
     openings, first = 0, None
-    for d in departures:
-        nxt = arrivals[arrivals > d]
-        end = nxt[0] if nxt.size else seq.size - 1
-        if seq[d:end + 1].max() >= PROMINENCE_FRACTION * peak:
+    # each departure's excursion runs to the next arrival (the sorted arrivals' first one
+    # after it), or to the end; Python numbers, the same samples
+    ends = np.append(arrivals, seq.size - 1)[np.searchsorted(arrivals, departures, "right")]
+    values = seq.tolist()
+    for d, end in zip(departures.tolist(), ends.tolist(), strict=True):
+        if max(values[d:end + 1]) >= PROMINENCE_FRACTION * peak:
             openings += 1
             first = d if first is None else first
     # theta_o: the first seat departure that goes on past 5 % of the peak (an opening);
@@ -324,7 +334,7 @@ def located_opening_deg(lift_m: np.ndarray, velocity_m_s: np.ndarray, *, start_d
     n = x.size
     step = 360.0 / n
     j0 = int(np.floor(start_deg / step)) % n       # the sample at or before the departure
-    above = np.nonzero(np.roll(x, -j0)[1:] > threshold_m)[0]
+    above = np.nonzero(rolled(x, j0)[1:] > threshold_m)[0]
     if not above.size:
         return None
     b = (j0 + 1 + int(above[0])) % n

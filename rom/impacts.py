@@ -75,12 +75,22 @@ class Impact:
 
 def impact_stress_pa(stress_per_modal_coordinate_pa, omega_rad_s, q, qdot) -> float:
     """Bound on the bending stress of the free vibration an impact starts (module doc)."""
+    return float(impact_stresses_pa(stress_per_modal_coordinate_pa, omega_rad_s,
+                                    np.asarray(q, float)[None, :],
+                                    np.asarray(qdot, float)[None, :])[0])
+
+
+def impact_stresses_pa(stress_per_modal_coordinate_pa, omega_rad_s, q, qdot) -> np.ndarray:
+    """:func:`impact_stress_pa` of each row of the modal coordinates ``q`` and velocities
+    ``qdot`` (rows x modes): one mode at once for every row, more modes row by row (the
+    static term's dot product keeps the order of its sum)."""
     s = np.asarray(stress_per_modal_coordinate_pa, float)
     n = s.size
-    q = np.asarray(q, float)[:n]
-    qdot = np.asarray(qdot, float)[:n]
+    q = np.asarray(q, float)[:, :n]
+    qdot = np.asarray(qdot, float)[:, :n]
     omega = np.asarray(omega_rad_s, float)[:n]
-    return float(abs(s @ q) + np.sum(np.abs(s) * np.abs(qdot) / omega))
+    static = np.abs(q[:, 0] * s[0]) if n == 1 else np.array([abs(s @ row) for row in q])
+    return static + np.sum(np.abs(s) * np.abs(qdot) / omega, axis=1)
 
 
 def valve_impacts(log: np.ndarray, k: int, valve, period_s: float) -> list[Impact]:
@@ -99,12 +109,13 @@ def valve_impacts(log: np.ndarray, k: int, valve, period_s: float) -> list[Impac
     coef = valve.stress_per_modal_coordinate_pa
     omega = np.array([m.omega_rad_s for m in valve.modes])
     chatter = chatter_flags(log, k, stop_lift_m=valve.stop_lift_m)
+    rows = rows[np.argsort(rows[:, EV_T], kind="stable")]
+    stresses = [None] * rows.shape[0]
+    if coef is not None and nmax >= n:
+        stresses = impact_stresses_pa(coef, omega, rows[:, EV_Q:EV_Q + n],
+                                      rows[:, EV_Q + nmax:EV_Q + nmax + n]).tolist()
     out = []
-    for r in rows[np.argsort(rows[:, EV_T], kind="stable")]:
-        stress = None
-        if coef is not None and nmax >= n:
-            stress = impact_stress_pa(coef, omega, r[EV_Q:EV_Q + n],
-                                      r[EV_Q + nmax:EV_Q + nmax + n])
+    for r, stress in zip(rows, stresses, strict=True):
         angle = float(np.mod(r[EV_T] / period_s, 1.0) * 360.0) % 360.0
         out.append(Impact(angle, "stop" if r[EV_KIND] == STOP_IMPACT else "seat",
                           float(r[EV_VALUE]), stress, chatter[float(r[EV_T])]))

@@ -158,7 +158,7 @@ MUTATIONS: tuple[Mutation, ...] = (
              "wrong critical pressure ratio of the choked nozzle (density ratio exponent)"),
     # ---- valve life (rom/impacts.py, rom/stiction.py, rom/events.py, issue 15)
     Mutation("impact_stress_hz", "rom/impacts.py",
-             "np.abs(qdot) / omega)", "np.abs(qdot) / (omega / (2 * np.pi)))",
+             "np.abs(qdot) / omega, axis=1)", "np.abs(qdot) / (omega / (2 * np.pi)), axis=1)",
              "unit slip in the impact stress: the amplitude q'/f with f in Hz",
              ("tests/rom/test_impacts.py",)),
     Mutation("impact_state_after_rebound", "rom/_kernels.py",

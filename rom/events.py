@@ -62,11 +62,14 @@ def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     else:
         lo_all, hi_all = _higher_bounds(v.tolist())
         lo, hi = [lo_all[p] for p in at], [hi_all[p] for p in at]
-    prom = np.zeros(peaks.size)
-    for k, p in enumerate(at.tolist()):
-        left, right = lo[k], hi[k]
-        prom[k] = v[p] - max(v[left:p + 1].min(), v[p:right + 1].min())
-    return peaks, prom
+    if np.isfinite(v).all():   # the walks' minima on Python numbers: the same samples
+        w = v.tolist()
+        prom = [w[p] - max(min(w[lo[k]:p + 1]), min(w[p:hi[k] + 1]))
+                for k, p in enumerate(at.tolist())]
+    else:                      # numpy's min propagates NaN, Python's does not
+        prom = [v[p] - max(v[lo[k]:p + 1].min(), v[p:hi[k] + 1].min())
+                for k, p in enumerate(at.tolist())]
+    return peaks, np.array(prom, dtype=float)
 
 
 #: largest peaks x samples matrix :func:`prominences` builds for the walks' bounds
@@ -354,7 +357,8 @@ def located_opening_deg(lift_m: np.ndarray, velocity_m_s: np.ndarray, *, start_d
     grid = np.linspace(0.0, 1.0, 65)
     vals = hermite(grid) - threshold_m
     k = int(np.argmax(vals > 0))
-    lo, hi = grid[max(k - 1, 0)], grid[k]
+    # Python numbers from here (the same doubles; their power is libm's pow, as numpy's)
+    lo, hi = float(grid[max(k - 1, 0)]), float(grid[k])
     for _ in range(60):                           # bisection to ~1e-18 of the interval
         mid = 0.5 * (lo + hi)
         bracket = (mid, hi) if hermite(mid) <= threshold_m else (lo, mid)

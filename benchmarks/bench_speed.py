@@ -6,7 +6,9 @@ Each figure has its target, a direction (``max``: at most, ``min``: at least) an
 how far it is from its target (> 1 is worse than the target, whichever the direction).
 The machine is shared (and CI's is not quiet either): command figures are the CPU time
 (user + system) of the child process, min over repeats, with the wall time beside it; the
-sweep's points per second are per CPU second of this process; speed-ups are wall-time ratios
+sweep's points per second are per CPU second of the thread that runs it (the open clusters'
+scheduler threads are this process's too; ``serial_process_cpu_s`` has them, with the mean
+``revolutions_per_point``); speed-ups are wall-time ratios
 of the same sweep in the same run. ``--check`` exits 1 when a checked figure is more than
 2x off its target (``ratio > 2``); figures marked ``"checked": false`` are reported only (the
 ones not met within 2x yet: docs/pipeline.md "Performance"). Timings are checked only when
@@ -157,7 +159,10 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
     if scheduler:
         execs["external"] = DaskExecutor(address=scheduler)
     wall = {k: float("inf") for k in execs}
-    cpu_serial = float("inf")
+    # the in-process sweep runs in this thread; the open LocalCluster's scheduler and
+    # client threads live in this process too (about 10 % of a 400-point sweep's process
+    # CPU at load 10): its CPU is this thread's, the process's is reported beside it
+    cpu_serial, cpu_serial_process = float("inf"), float("inf")
     worker_cpu = {}   # the busiest worker's CPU seconds, from the fastest run
     tables = {}
     try:
@@ -166,11 +171,12 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
         for _ in range(repeats):  # interleaved: every executor sees the same machine load
             for name, ex in execs.items():
                 w0 = None if name == "serial" else ex.client.run(time.process_time)
-                c0, t0 = time.process_time(), time.perf_counter()
+                c0, p0, t0 = time.thread_time(), time.process_time(), time.perf_counter()
                 tables[name] = run_sweep(Study(case, executor=ex), params)
                 elapsed = time.perf_counter() - t0
                 if name == "serial":
-                    cpu_serial = min(cpu_serial, time.process_time() - c0)
+                    cpu_serial = min(cpu_serial, time.thread_time() - c0)
+                    cpu_serial_process = min(cpu_serial_process, time.process_time() - p0)
                 elif elapsed < wall[name]:
                     w1 = ex.client.run(time.process_time)
                     worker_cpu[name] = max(w1[w] - w0.get(w, 0.0) for w in w1)
@@ -178,8 +184,10 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
     finally:
         for ex in execs.values():
             ex.close()
+    revolutions = [o.row.get("cycles_to_converge") or 0 for o in tables["serial"].outcomes]
     out = {"points": n, "load_average_before": load_before, "serial_wall_s": wall["serial"],
-           "serial_cpu_s": cpu_serial,
+           "serial_cpu_s": cpu_serial, "serial_process_cpu_s": cpu_serial_process,
+           "revolutions_per_point": sum(revolutions) / max(len(revolutions), 1),
            "dask_2_workers_wall_s": wall["dask2"],
            "failed_points": sum(t.failed for t in tables.values()),
            "identical_tables": len({_table_text(t) for t in tables.values()}) == 1,

@@ -21,9 +21,11 @@ from rom.errors import ConvergenceError, ModelError
 from rom.events import (
     CLOSED_FRACTION,
     ValveEvents,
+    among,
     entitlement_lifts,
     located_opening_deg,
     logged_counts,
+    rolled,
     valve_events,
 )
 from rom.impacts import life_figures, valve_impacts
@@ -288,10 +290,7 @@ def _arrays(inp: CycleInputs) -> _Arrays:
                     inp.piston_gap_m, inp.piston_length_m])
     rating = gas.rating
     ps, pd = rating.suction_pressure_pa, rating.discharge_pressure_pa
-    rho_s, _u_s, h_s = gas.inlet_state()
-    h_d = _discharge_enthalpy_guess(inp)
-    rho_d, _u_d = gas.state_ph(pd, h_d)
-    bnd = np.array([ps, rho_s, h_s, pd, rho_d, h_d])
+    bnd = _boundary(inp)
     pl = np.zeros((2, 5))
     for k, plen in enumerate((inp.suction_plenum, inp.discharge_plenum)):
         if plen is not None:
@@ -326,7 +325,36 @@ def _arrays(inp: CycleInputs) -> _Arrays:
     vp = np.array([_valve_rows(v, prescribed[k], traces[k], 720, (ps, pd)[k])
                    for k, v in enumerate(valves)])
     ns, nd = len(inp.suction.modes), len(inp.discharge.modes)
-    os_, od, op, oq, ny = (int(a) for a in K.layout(ns, nd))
+    hmax = np.radians(inp.solver.max_step_deg) / omega
+    return _Arrays(geo, gas.params, gas.tables, cyl, bnd, pl, vp, np.ascontiguousarray(modes),
+                   np.ascontiguousarray(ft), pres, trace, _absolute_tolerances(inp, pl),
+                   hmax, ns, nd)
+
+
+def _boundary(inp: CycleInputs) -> np.ndarray:
+    """The boundary vector: suction-side source state (the cylinder-inlet gas) and the
+    discharge back state's first guess (rom._kernels ``B_*``)."""
+    gas = inp.gas
+    ps, pd = gas.rating.suction_pressure_pa, gas.rating.discharge_pressure_pa
+    rho_s, _u_s, h_s = gas.inlet_state()
+    h_d = _discharge_enthalpy_guess(inp)
+    rho_d, _u_d = gas.state_ph(pd, h_d)
+    return np.array([ps, rho_s, h_s, pd, rho_d, h_d])
+
+
+def _for_inlet(arr: _Arrays, inp: CycleInputs) -> _Arrays:
+    """``arr`` for the inlet state of ``inp.gas`` (the gas parameters, the boundary and the
+    absolute tolerances; the rest does not depend on it): what :func:`_arrays` would build."""
+    return replace(arr, gp=inp.gas.params, tab=inp.gas.tables, bnd=_boundary(inp),
+                   atol=_absolute_tolerances(inp, arr.pl))
+
+
+def _absolute_tolerances(inp: CycleInputs, pl: np.ndarray) -> np.ndarray:
+    """Per-component absolute tolerances: the relative tolerance times a typical size."""
+    kin, valves = inp.kinematics, (inp.suction, inp.discharge)
+    rho_s, _u_s, h_s = inp.gas.inlet_state()
+    os_, od, op, oq, ny = (int(a) for a in K.layout(len(inp.suction.modes),
+                                                      len(inp.discharge.modes)))
     rtol = inp.solver.relative_tolerance
     m_typ = rho_s * (kin.clearance_volume_m3 + kin.swept_volume_m3)
     atol = np.zeros(ny)
@@ -342,9 +370,7 @@ def _arrays(inp: CycleInputs) -> _Arrays:
             atol[op + 3 * k] = rtol * rho_s * pl[k, 1]
             atol[op + 3 * k + 1] = rtol * rho_s * pl[k, 1] * abs(h_s)
             atol[op + 3 * k + 2] = rtol * m_typ * inp.speed_hz
-    hmax = np.radians(inp.solver.max_step_deg) / omega
-    return _Arrays(geo, gas.params, gas.tables, cyl, bnd, pl, vp, np.ascontiguousarray(modes),
-                   np.ascontiguousarray(ft), pres, trace, atol, hmax, ns, nd)
+    return atol
 
 
 def _discharge_enthalpy_guess(inp: CycleInputs) -> float:
@@ -457,7 +483,7 @@ def _balance_step(inp: CycleInputs, arr: _Arrays, q):
                           _inlet_cap(bal)))
     inp = replace(inp, gas=with_inlet_temperature(inp.gas, t_new))
     back = arr.bnd[[K.B_RHOD, K.B_HD]].copy()
-    arr = _arrays(inp)
+    arr = _for_inlet(arr, inp)
     arr.bnd[[K.B_RHOD, K.B_HD]] = back
     return inp, arr, False
 
@@ -490,14 +516,19 @@ def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None,
     prev, slow = None, None
     change = float("inf")
     t0 = time.perf_counter()
+    # the revolutions' arrays, reused from one to the next
+    work = K.RevolutionWork(ny, inputs.solver.output_points, arr.modes.shape[1])
     for cycle in range(1, inputs.solver.max_cycles + 1):
         y_start = y.copy()
         y_start[oq:] = 0.0
         if flags[1] == K.IDEAL_OPEN:  # an ideal discharge valve closes at TDC
             flags[1] = K.IDEAL_CLOSED
+        # the revolution's own arrays: the discharge back-state below changes arr.bnd, and
+        # the last revolution's samples are filled after the loop with the arrays it had
+        kernel = _revolution_arrays(arr)
         y_end, flags, samples, impacts, counters = K.integrate_revolution(
-            0.0, y_start, flags, arr.kernel, arr.atol, inputs.solver.relative_tolerance,
-            arr.hmax, inputs.solver.output_points)
+            0.0, y_start, flags, kernel, arr.atol, inputs.solver.relative_tolerance,
+            arr.hmax, inputs.solver.output_points, work=work, fill=False)
         if counters[5] < 1:
             raise ConvergenceError(
                 f"cycle {cycle}: the integrator stalled at crank angle "
@@ -539,8 +570,17 @@ def _simulate_fixed(inputs: CycleInputs, *, start: CycleResult | None = None,
             f"no periodic steady state after {inputs.solver.max_cycles} revolutions "
             f"(last relative change {change:.2e} > periodic_tolerance {tol:.1e}); "
             "raise solver.max_cycles or check the valves")
+    work.fill(kernel, 1, int(counters[4]))   # the last revolution's other samples
     wall = time.perf_counter() - t0
-    return _post_process(inputs, arr, samples, y_end, flags, impacts, counters, cycle, wall)
+    return _post_process(inputs, arr, samples, y_end, flags, impacts.copy(), counters, cycle,
+                         wall)
+
+
+def _revolution_arrays(arr: _Arrays) -> tuple:
+    """The kernel's arrays for one revolution, with a copy of the boundary vector (which the
+    periodic loop updates after each revolution)."""
+    kernel = arr.kernel
+    return kernel[:4] + (kernel[4].copy(),) + kernel[5:]
 
 
 #: Aitken steps on the slow states in the shell-balance iteration (docs/calibration.md);
@@ -606,10 +646,16 @@ def _check_inputs(inp: CycleInputs) -> None:
 # post-processing
 
 
-def _cyclic_loss(p, p_ref, volume, sign):
-    dv = np.diff(np.append(volume, volume[0]))
-    pm = 0.5 * (p + np.roll(p, -1))
+def _cyclic_loss(pm, p_ref, dv, sign):
+    """Valve loss per revolution [J]: the pressure difference beyond the side pressure
+    ``p_ref`` over the volume change, on the samples' midpoint rule (``pm``, ``dv``:
+    :func:`_midpoints`)."""
     return float(np.sum(np.maximum(sign * (p_ref - pm), 0.0) * dv * sign))
+
+
+def _midpoints(p, volume):
+    """Mean pressure and volume change of each sampling interval (the last one wraps)."""
+    return 0.5 * (p + rolled(p, 1)), np.diff(np.append(volume, volume[0]))
 
 
 def _post_process(inp, arr, samples, y_end, flags, impacts, counters, cycles, wall):
@@ -707,7 +753,8 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
     m_out = q[K.Q_MD_FWD] - q[K.Q_MD_BACK] + q[K.Q_MLEAK]
     energy_in = q[K.Q_WORK] + q[K.Q_HEAT] + q[K.Q_HS]
     energy_out = q[K.Q_HD] + q[K.Q_HLEAK] + du
-    work_trapz = -float(np.sum(0.5 * (p + np.roll(p, -1)) * np.diff(np.append(volume, volume[0]))))
+    pm, dv = _midpoints(p, volume)
+    work_trapz = -float(np.sum(pm * dv))
     return CycleFigures(
         eer_btu_per_wh=BTU_PER_WH * cop, cop=cop, cooling_capacity_w=capacity,
         mass_flow_kg_s=mdot, indicated_power_w=w_ind, shaft_power_w=shaft,
@@ -724,16 +771,16 @@ def _figures(inp, s, q, du, p, volume, p_up, p_dn, wall) -> CycleFigures:
         mass_balance_error=abs(m_in - m_out) / max(abs(m_in), 1e-300),
         energy_balance_error=abs(energy_in - energy_out) / max(abs(q[K.Q_WORK]), 1e-300),
         indicated_work_quadrature_error=abs(work_trapz - q[K.Q_WORK]) / abs(q[K.Q_WORK]),
-        suction_valve_loss_w=f * _cyclic_loss(p, p_up.mean(), volume, +1),
-        discharge_valve_loss_w=f * _cyclic_loss(p, p_dn.mean(), volume, -1),
+        suction_valve_loss_w=f * _cyclic_loss(pm, p_up.mean(), dv, +1),
+        discharge_valve_loss_w=f * _cyclic_loss(pm, p_dn.mean(), dv, -1),
         integration_wall_time_s=wall)
 
 
 def _valve_summary(inp, k, v, ev, fl, loss, impacts, s, q, offset) -> ValveSummary:
     """Per-valve figures: events, impact speeds from the event log, stress, flows."""
     mine = impacts[impacts[:, 1] == k] if impacts.size else impacts
-    seat = mine[np.isin(mine[:, 2], _D.SEAT_EVENTS), 3] if mine.size else np.zeros(0)
-    stop = mine[np.isin(mine[:, 2], _D.STOP_EVENTS), 3] if mine.size else np.zeros(0)
+    seat = mine[among(mine[:, 2], _D.SEAT_EVENTS), 3] if mine.size else np.zeros(0)
+    stop = mine[among(mine[:, 2], _D.STOP_EVENTS), 3] if mine.size else np.zeros(0)
     peak_stress, margin = _peak_stress(v, _modal_history(s, offset, len(v.modes)))
     back = q[K.Q_MS_BACK] if k == 0 else q[K.Q_MD_BACK]
     fwd = q[K.Q_MS_FWD] if k == 0 else q[K.Q_MD_FWD]
@@ -804,7 +851,7 @@ def _seat_arrivals(impacts, k, n, period):
     log holds for the revolution sampled at ``n`` points."""
     mask = np.zeros(n, dtype=bool)
     if impacts.size:
-        rows = impacts[(impacts[:, 1] == k) & np.isin(impacts[:, 2], _D.SEAT_EVENTS)]
+        rows = impacts[(impacts[:, 1] == k) & among(impacts[:, 2], _D.SEAT_EVENTS)]
         mask[np.rint(np.mod(rows[:, 0] / period, 1.0) * n).astype(int) % n] = True
     return mask
 

@@ -43,36 +43,61 @@ def prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     A peak is the last sample of a run of equal samples higher than the runs on both sides
     (a run at either end is none). Its prominence is its height above the higher of the two
     lowest samples reached walking left and right until a strictly higher sample (or the
-    end). The walks' bounds come from one comparison of every sample with every peak
-    (numpy) when that matrix is small, else from monotonic stacks (:func:`_higher_bounds`);
-    both give the same indices, so the same floats."""
+    end). The walks need only the turning points of the trace (:func:`_turning_points`): a
+    walk's lowest sample is a local minimum or an end, and it stops on the slope up to the
+    first higher maximum or end; so they run on those, the same samples, the same floats.
+    Their bounds come from one comparison of every turning point with every peak (numpy)
+    when that matrix is small, else from monotonic stacks (:func:`_higher_bounds`); both
+    give the same indices."""
     arr = np.asarray(x, dtype=float)
-    n = arr.size
-    peaks = _peak_indices(arr)
+    ends = _run_ends(arr)
+    peaks = _peak_indices(arr, ends)
     if not peaks.size:
         return peaks, np.zeros(0)
-    if peaks.size * n <= _MATRIX_BOUNDS_MAX:
-        lo, hi = _peak_bounds(arr, peaks)
+    turns = _turning_points(arr, ends)
+    v = arr[turns]
+    at = np.searchsorted(turns, peaks)      # the peaks among the turning points
+    if at.size * v.size <= _MATRIX_BOUNDS_MAX:
+        lo, hi = _peak_bounds(v, at)
     else:
-        lo_all, hi_all = _higher_bounds(arr.tolist())
-        lo, hi = [lo_all[p] for p in peaks], [hi_all[p] for p in peaks]
-    prom = np.zeros(peaks.size)
-    for k, p in enumerate(peaks.tolist()):
-        left, right = lo[k], hi[k]
-        prom[k] = arr[p] - max(arr[left:p + 1].min(), arr[p:right + 1].min())
-    return peaks, prom
+        lo_all, hi_all = _higher_bounds(v.tolist())
+        lo, hi = [lo_all[p] for p in at], [hi_all[p] for p in at]
+    if np.isfinite(v).all():   # the walks' minima on Python numbers: the same samples
+        w = v.tolist()
+        prom = [w[p] - max(min(w[lo[k]:p + 1]), min(w[p:hi[k] + 1]))
+                for k, p in enumerate(at.tolist())]
+    else:                      # numpy's min propagates NaN, Python's does not
+        prom = [v[p] - max(v[lo[k]:p + 1].min(), v[p:hi[k] + 1].min())
+                for k, p in enumerate(at.tolist())]
+    return peaks, np.array(prom, dtype=float)
 
 
 #: largest peaks x samples matrix :func:`prominences` builds for the walks' bounds
 _MATRIX_BOUNDS_MAX = 1 << 18
 
 
-def _peak_indices(arr: np.ndarray) -> np.ndarray:
+def _run_ends(arr: np.ndarray) -> np.ndarray:
+    """Index of the last sample of each run of equal samples."""
+    return np.append(np.flatnonzero(arr[1:] != arr[:-1]), arr.size - 1)
+
+
+def _turning_points(arr: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """The run ends that are local maxima or minima of the runs, and the first and last run
+    (all runs when a sample is not finite: no shortcut then)."""
+    v = arr[ends]
+    if v.size < 3 or not np.isfinite(v).all():
+        return ends
+    up = v[1:] > v[:-1]
+    turn = np.flatnonzero(up[1:] != up[:-1]) + 1
+    return ends[np.concatenate([[0], turn, [v.size - 1]])]
+
+
+def _peak_indices(arr: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:
     """Indices of the local maxima (a plateau: its last sample; module's definition)."""
     n = arr.size
     if n < 3:
         return np.zeros(0, dtype=int)
-    ends = np.append(np.flatnonzero(arr[1:] != arr[:-1]), n - 1)  # last sample of each run
+    ends = _run_ends(arr) if ends is None else ends
     v = arr[ends]
     inner = (v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])
     return ends[1:-1][inner].astype(int)
@@ -115,7 +140,7 @@ def _closed_runs(closed: np.ndarray) -> list[tuple[int, int]]:
     if closed.all():
         return [(0, n)]
     start = int(np.argmin(closed))  # an open sample: runs do not wrap past it
-    return [((start + i) % n, j - i) for i, j in _open_runs(~np.roll(closed, -start))]
+    return [((start + i) % n, j - i) for i, j in _open_runs(~rolled(closed, start))]
 
 
 def _open_runs(closed: np.ndarray) -> list[tuple[int, int]]:
@@ -145,8 +170,8 @@ def valve_events(lift_m: np.ndarray, *, held: np.ndarray | None = None) -> Valve
                            "the valve never seats", 0, None, None, None, None)
     s, length = max(runs, key=lambda r: r[1])
     w0 = (s + length // 2) % n
-    xw = np.roll(x, -w0)
-    cw = np.roll(closed, -w0)
+    xw = rolled(x, w0)
+    cw = rolled(closed, w0)
     i_o = int(np.argmax(~cw))
     i_m = int(np.argmax(xw >= peak))
     peaks, prom = prominences(xw)
@@ -181,6 +206,14 @@ def entitlement_lifts(lift_m: np.ndarray, events: ValveEvents) -> dict[str, np.n
     io[o:r + 1] = peak
     back = events.window_start
     return {"no_flutter": np.roll(nf, back), "instantaneous_opening": np.roll(io, back)}
+
+
+def rolled(x: np.ndarray, start: int) -> np.ndarray:
+    """``np.roll(x, -start)`` of a 1-D array: the samples from ``start`` on, then the ones
+    before it (the same array, without roll's general set-up, which a sweep point paid about
+    ten times)."""
+    k = int(start) % x.size if x.size else 0
+    return np.concatenate((x[k:], x[:k]))
 
 
 def among(values: np.ndarray, kinds) -> np.ndarray:
@@ -270,10 +303,12 @@ def logged_counts(log: np.ndarray, k: int, *, window_start_s: float, period_s: f
     i_c = after[0] if after.size else seq.size - 1
     osc = int(np.sum((big >= i_o) & (big <= i_c)))
     openings, first = 0, None
-    for d in departures:
-        nxt = arrivals[arrivals > d]
-        end = nxt[0] if nxt.size else seq.size - 1
-        if seq[d:end + 1].max() >= PROMINENCE_FRACTION * peak:
+    # each departure's excursion runs to the next arrival (the sorted arrivals' first one
+    # after it), or to the end; Python numbers, the same samples
+    ends = np.append(arrivals, seq.size - 1)[np.searchsorted(arrivals, departures, "right")]
+    values = seq.tolist()
+    for d, end in zip(departures.tolist(), ends.tolist(), strict=True):
+        if max(values[d:end + 1]) >= PROMINENCE_FRACTION * peak:
             openings += 1
             first = d if first is None else first
     # theta_o: the first seat departure that goes on past 5 % of the peak (an opening);
@@ -302,7 +337,7 @@ def located_opening_deg(lift_m: np.ndarray, velocity_m_s: np.ndarray, *, start_d
     n = x.size
     step = 360.0 / n
     j0 = int(np.floor(start_deg / step)) % n       # the sample at or before the departure
-    above = np.nonzero(np.roll(x, -j0)[1:] > threshold_m)[0]
+    above = np.nonzero(rolled(x, j0)[1:] > threshold_m)[0]
     if not above.size:
         return None
     b = (j0 + 1 + int(above[0])) % n
@@ -322,8 +357,12 @@ def located_opening_deg(lift_m: np.ndarray, velocity_m_s: np.ndarray, *, start_d
     grid = np.linspace(0.0, 1.0, 65)
     vals = hermite(grid) - threshold_m
     k = int(np.argmax(vals > 0))
-    lo, hi = grid[max(k - 1, 0)], grid[k]
+    # Python numbers from here (the same doubles; their power is libm's pow, as numpy's)
+    lo, hi = float(grid[max(k - 1, 0)]), float(grid[k])
     for _ in range(60):                           # bisection to ~1e-18 of the interval
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if hermite(mid) <= threshold_m else (lo, mid)
+        bracket = (mid, hi) if hermite(mid) <= threshold_m else (lo, mid)
+        if bracket == (lo, hi):   # at the resolution of doubles: every later step is this one
+            break
+        lo, hi = bracket
     return float((a_deg + hi * (b_deg - a_deg)) % 360.0)

@@ -3,6 +3,13 @@
 Entries are ``.npz`` files named by a SHA-256 of everything they depend on, written
 atomically. An entry that cannot be read is recomputed (with a warning), never trusted.
 The folder is ``$REEDSIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/reedsim`` (``~/.cache/reedsim``).
+
+Single property states (the cylinder-inlet state the shell balance moves,
+:func:`rom.properties.with_inlet_temperature`) are stored too, but only where a process asks
+for it (:func:`store_states`; ``reedsim run`` does): a state costs CoolProp 0.1 ms once it is
+imported, and importing CoolProp costs 2.5-3 s, so a run whose tables are all cached should
+not import it for the few states its cycles visit; a sweep, which visits thousands and has
+CoolProp loaded anyway, would only pay for the files.
 """
 
 from __future__ import annotations
@@ -18,6 +25,19 @@ import numpy as np
 from reedcore.atomic import atomic_path
 
 logger = logging.getLogger(__name__)
+
+_STORE_STATES = False
+
+
+def store_states(enabled: bool = True) -> None:
+    """Keep single property states on disk in this process (:func:`states_stored`)."""
+    global _STORE_STATES
+    _STORE_STATES = bool(enabled)
+
+
+def states_stored() -> bool:
+    """True when single property states are read from and written to the disk cache."""
+    return _STORE_STATES
 
 
 def cache_dir() -> Path:

@@ -17,11 +17,18 @@ of the reference-counted build (tests/rom pins).
 ``_nrt`` is numba's own flag (numba compiles its allocation-free helpers with it). Should a
 numba release drop it, importing the kernels fails at once (numba rejects unknown options);
 it cannot quietly change results.
+
+Importing this module first waits for a compile process a run may have started
+(:mod:`rom._compile`), so that the kernels are loaded from the cache it wrote.
 """
 
 from __future__ import annotations
 
-from numba import njit, types
+from rom import _compile
+
+_compile.wait()   # a run compiling the kernels in a second process: load what it wrote
+
+from numba import njit, types  # noqa: E402
 
 F8, I8 = types.float64, types.int64
 A1, A2, A3 = (types.Array(types.float64, ndim, "C") for ndim in (1, 2, 3))

@@ -256,19 +256,37 @@ def with_inlet_temperature(gas: GasModel, inlet_temperature_k: float) -> GasMode
     cycle's states for inlet temperatures near the one they were built for)."""
     from dataclasses import replace
 
-    from CoolProp import CoolProp as CP
-
     r = gas.rating
-    try:
-        st = CP.AbstractState("HEOS", gas.fluid)
-        values = _inlet_values(st, CP, r.suction_pressure_pa, inlet_temperature_k)
-    except ValueError as exc:
-        raise ModelError(f"refrigerant {gas.fluid!r}: CoolProp cannot evaluate the "
-                         f"cylinder inlet at {inlet_temperature_k:.2f} K ({exc})") from None
+    values = _inlet_state(gas.fluid, r.suction_pressure_pa, float(inlet_temperature_k))
     rating = replace(r, inlet_temperature_k=float(inlet_temperature_k), **values)
     params = _params(gas.kind, rating, gas.params[G_LNRHO0:G_NU + 1],
                      float(gas.params[G_N]))
     return GasModel(gas.kind, gas.fluid, params, gas.tables, rating)
+
+
+def _inlet_state(fluid: str, pressure_pa: float, inlet_temperature_k: float) -> dict:
+    """:func:`_inlet_values` at ``(p, T)``; from the disk cache when the process keeps states
+    there (:func:`rom._cache.store_states`: the exact floats CoolProp gave, so results do not
+    change), else from CoolProp."""
+    stored = _cache.states_stored()
+    if stored:
+        key = _cache.key_of(fmt=TABLE_FORMAT, coolprop=_coolprop_version(), fluid=fluid,
+                            p=repr(float(pressure_pa)), t=repr(float(inlet_temperature_k)))
+        cached = _cache.load_arrays("inlet", key)
+        names = [k for k in INLET_FIELDS if k != "inlet_temperature_k"]
+        if cached is not None and all(k in cached for k in names):
+            return {k: float(cached[k]) for k in names}
+    from CoolProp import CoolProp as CP
+
+    try:
+        st = CP.AbstractState("HEOS", fluid)
+        values = _inlet_values(st, CP, pressure_pa, inlet_temperature_k)
+    except ValueError as exc:
+        raise ModelError(f"refrigerant {fluid!r}: CoolProp cannot evaluate the "
+                         f"cylinder inlet at {inlet_temperature_k:.2f} K ({exc})") from None
+    if stored:
+        _cache.save_arrays("inlet", key, {k: np.array(v) for k, v in values.items()})
+    return values
 
 
 def _table_ranges(rating: RatingProperties, t_max_k: float):

@@ -69,15 +69,30 @@ def lift_tops(case: Case, *, cache=None) -> dict[str, float | None]:
     return dict(_PROBED[key])
 
 
-def _probe(case: Case) -> dict[str, float | None]:
-    from reedsim.pipeline.build import cycle_inputs_from, valve_model
-    from rom.cycle import simulate
+def known_lift_tops(case: Case, *, cache=None) -> dict[str, float | None] | None:
+    """:func:`lift_tops` when it needs no probe cycle now (stored in ``cache`` or in the
+    process, or no valve is probed), else ``None``; never solves a cycle."""
+    key = cs.with_flow_backend(case, "analytic").hash()
+    if cache is not None:
+        from reedsim.pipeline.cache import stage_key
 
-    tops: dict[str, float | None] = dict.fromkeys(cs.VALVE_NAMES)
+        if cache.path("lift_range", stage_key("lift_range", case=key)).exists():
+            return lift_tops(case, cache=cache)
+    elif key in _PROBED:
+        return dict(_PROBED[key])
+    if _probe_valves(case) is None:
+        return lift_tops(case, cache=cache)          # nothing to probe: no cycle
+    return None
+
+
+def _probe_valves(case: Case):
+    """The probe cycle's valve models, or ``None`` when there is nothing to probe."""
+    from reedsim.pipeline.build import valve_model
+
     settings = {v: cs.valve_settings(case, v) for v in cs.VALVE_NAMES}
     stopless = [v for v, s in settings.items() if s.stop_lift_m is None]
     if not stopless:
-        return tops
+        return None
     valves = {}
     for v, s in settings.items():
         structure = s.structure
@@ -85,11 +100,23 @@ def _probe(case: Case) -> dict[str, float | None]:
             if s.beam is None:
                 logger.info("lift range: %s valve is a CAD reed (no beam model): no probe "
                             "cycle; the cycle reports any lift beyond its table", v)
-                return tops
+                return None
             structure = "beam"
         top = PROBE_TOP_PORT_DIAMETERS * s.port_diameter_m if v in stopless else s.max_lift_m
         valves[v] = valve_model(replace(s, structure=structure, flow_backend="analytic",
                                         max_lift_m=top))
+    return settings, stopless, valves
+
+
+def _probe(case: Case) -> dict[str, float | None]:
+    from reedsim.pipeline.build import cycle_inputs_from
+    from rom.cycle import simulate
+
+    tops: dict[str, float | None] = dict.fromkeys(cs.VALVE_NAMES)
+    probe = _probe_valves(case)
+    if probe is None:
+        return tops
+    settings, stopless, valves = probe
     try:
         result = simulate(cycle_inputs_from(cs.cycle_settings(case), **valves))
     except (ReedsimError, ArithmeticError, ValueError) as exc:

@@ -59,9 +59,9 @@ if TYPE_CHECKING:
 __all__ = ["DEFAULT_COMPUTED_BACKEND", "PRIMARY_ROUTE", "ROUTES", "STAGES", "CaseCycle",
            "Cycles", "Entitlements", "FlowResult", "Flows", "Geometries", "Meshes",
            "ModelSource", "Modes", "PipelineError", "PipelineResult", "Valves", "case_cycle",
-           "case_valves", "compute", "cycle_stage", "entitlement_stage", "flow_stage",
-           "geometry_stage", "mesh_stage", "models_cycle_key", "modes_stage", "plate_models",
-           "solve_flow", "valves_stage"]
+           "case_valves", "compute", "confirm_flows", "cycle_stage", "entitlement_stage",
+           "flow_stage", "geometry_stage", "mesh_stage", "models_cycle_key", "modes_stage",
+           "plate_models", "solve_flow", "valves_stage"]
 
 logger = logging.getLogger("reedsim.pipeline")
 
@@ -256,6 +256,8 @@ class Flows:
     keys: Mapping[str, str]
     geometries: Geometries
     settings: Mapping[str, cs.FlowSettings] = field(default_factory=dict)
+    #: solved on the default lift range before the probe cycle (:func:`confirm_flows`)
+    unconfirmed: bool = False
 
 
 def flow_key(settings: cs.FlowSettings) -> str:
@@ -333,18 +335,32 @@ def _lift_steps(settings: cs.FlowSettings) -> int:
             else settings.lift_count - 1)
 
 
-def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None,
-               settings: Mapping[str, cs.FlowSettings] | None = None) -> Flows:
-    """Effective flow and force areas against lift of each valve (the computed backend, or
-    the given ``settings`` per valve)."""
-    ctx = ctx or Context()
-    if settings is None:
-        from reedsim.pipeline.lift_range import lift_tops
+def _case_flow_settings(case: Case, geometries: Geometries, tops: Mapping[str, float | None]
+                        ) -> dict[str, cs.FlowSettings]:
+    return {v: cs.flow_settings(case, v, reed_width_m=float(g.width_m), lift_max_m=tops.get(v))
+            for v, g in geometries.valves.items()}
 
-        tops = lift_tops(case, cache=ctx.cache)
-        settings = {v: cs.flow_settings(case, v, reed_width_m=float(g.width_m),
-                                        lift_max_m=tops.get(v))
-                    for v, g in geometries.valves.items()}
+
+def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None,
+               settings: Mapping[str, cs.FlowSettings] | None = None,
+               speculative: bool = False) -> Flows:
+    """Effective flow and force areas against lift of each valve (the computed backend, or
+    the given ``settings`` per valve).
+
+    ``speculative``: when the lift range needs a probe cycle that has not run yet
+    (:mod:`reedsim.pipeline.lift_range`), solve the tables on the default range without it;
+    :func:`confirm_flows` runs the probe later and re-solves a table whose range it moves
+    (while the kernels compile in a second process, :mod:`rom._compile`)."""
+    ctx = ctx or Context()
+    unconfirmed = False
+    if settings is None:
+        from reedsim.pipeline.lift_range import known_lift_tops, lift_tops
+
+        tops = known_lift_tops(case, cache=ctx.cache) if speculative else None
+        unconfirmed = speculative and tops is None
+        if tops is None and not unconfirmed:
+            tops = lift_tops(case, cache=ctx.cache)
+        settings = _case_flow_settings(case, geometries, tops or {})
     keys = {v: flow_key(s) for v, s in settings.items()}
 
     def compute(valve):
@@ -356,7 +372,26 @@ def flow_stage(case: Case, geometries: Geometries, *, ctx: Context | None = None
     values = _per_valve(ctx, "flow", keys, compute, codecs.FLOW,
                         steps=lambda v: _lift_steps(settings[v]))
     values = {v: with_operating_mach(r, settings[v]) for v, r in values.items()}
-    return Flows(values, keys, geometries, dict(settings))
+    return Flows(values, keys, geometries, dict(settings), unconfirmed=unconfirmed)
+
+
+def confirm_flows(case: Case, flows: Flows, *, ctx: Context | None = None) -> Flows:
+    """``flows`` when their lift range is the probe cycle's (:func:`flow_stage`
+    ``speculative``), else the flow stage again with the probe's range (its record replaces
+    the speculative one)."""
+    if not flows.unconfirmed:
+        return flows
+    from reedsim.pipeline.lift_range import lift_tops
+
+    ctx = ctx or Context()
+    settings = _case_flow_settings(case, flows.geometries, lift_tops(case, cache=ctx.cache))
+    if settings == dict(flows.settings):
+        return replace(flows, unconfirmed=False)
+    logger.info("flow tables: the probe cycle moves the lift range; solving them again")
+    n = len(ctx.records)
+    again = flow_stage(case, flows.geometries, ctx=ctx, settings=settings)
+    ctx.records[:] = [r for i, r in enumerate(ctx.records) if i >= n or r.name != "flow"]
+    return again
 
 
 # ---------------------------------------------------------------------------------------
@@ -655,14 +690,25 @@ class PipelineResult:
         return self.cycles.results[PRIMARY_ROUTE]
 
 
-def compute(case: Case, *, ctx: Context | None = None) -> PipelineResult:
-    """Run every stage up to the entitlement (no files written)."""
+def compute(case: Case, *, ctx: Context | None = None,
+            before_cycle: Callable[[Modes, Flows], None] | None = None) -> PipelineResult:
+    """Run every stage up to the entitlement (no files written).
+
+    ``before_cycle(modes, flows)`` is called once the plate modes and flow tables are there,
+    before the first cycle (the report draws their figures then: while the kernels compile
+    in a second process, :mod:`rom._compile`). With a compile process running, the flow
+    tables are solved before the probe cycle (:func:`flow_stage` ``speculative``)."""
+    from rom import _compile
+
     ctx = ctx or Context()
     try:
         geometries = geometry_stage(case, ctx=ctx)
         meshes = mesh_stage(case, geometries, ctx=ctx)
         modes = modes_stage(case, meshes, ctx=ctx)
-        flows = flow_stage(case, geometries, ctx=ctx)
+        flows = flow_stage(case, geometries, ctx=ctx, speculative=_compile.running())
+        if before_cycle is not None:
+            before_cycle(modes, flows)
+        flows = confirm_flows(case, flows, ctx=ctx)
         valves = valves_stage(case, modes, flows, ctx=ctx)
         cycles = cycle_stage(case, valves, ctx=ctx)
         entitlements = entitlement_stage(cycles, ctx=ctx)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from reedcore import plain as p
@@ -57,27 +58,68 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     ``out_dir`` is untouched. An existing ``out_dir`` must be empty or an earlier reedsim
     output holding only the files of its manifest, unless ``overwrite``.
     """
+    from reedsim.pipeline import precompile
+    from rom import _cache, _compile
+
     t_start = time.perf_counter()
     out = Path(out_dir).absolute()
     check_target(out, overwrite=overwrite)
     staging = make_staging(out)
     ctx = Context(cache=cache, progress=progress or NullProgress())
+    drawn: dict = {}   # valve figures drawn before the cycle (figure key -> PNGs)
+
+    def before_cycle(modes, flows):
+        parts = _Parts(modes.meshes.geometries, modes.meshes, modes, flows)
+        for valve in VALVE_NAMES:
+            key = _render_key(parts, valve, renderer)
+            if ctx.cache is None or not ctx.cache.path("render", key).exists():
+                drawn[key] = _render_valve(parts, valve, renderer)
+
+    precompile.start()   # the kernels compile on the other core while the stages run
+    _cache.store_states()  # the inlet states the balance visits: no CoolProp import next time
     try:
-        result = compute(case, ctx=ctx)
+        result = compute(case, ctx=ctx, before_cycle=before_cycle if figures else None)
         write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start,
-                      renderer=renderer)
+                      renderer=renderer, drawn=drawn)
         write_manifest(staging, __version__)
         publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    finally:
+        _compile.stop()   # not needed (a run that found every cycle in the stage cache)
     return PipelineResult(**{**result.__dict__, "records": tuple(ctx.records)})
 
 
+@dataclass(frozen=True)
+class _Parts:
+    """What the valve figures are drawn from (a run's results before its cycles)."""
+
+    geometries: object
+    meshes: object
+    modes: object
+    flows: object
+
+
+def _render_key(result, valve: str, renderer: str) -> str:
+    """The stage-cache key of one valve's figures (mesh, modes, flow fields)."""
+    from reedsim.report.render import RENDER_FORMAT
+
+    extra = {}
+    if renderer == "pyvista":       # the default's keys stay as they were
+        from reedsim.report.render_vtk import pyvista_version
+
+        extra = {"renderer": renderer, "pyvista": pyvista_version()}
+    return stage_key("render", modes=result.modes.keys[valve], flow=result.flows.keys[valve],
+                     matplotlib=_matplotlib_version(), format=RENDER_FORMAT, **extra)
+
+
 def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
-                  t_start: float | None = None, renderer: str = "matplotlib") -> list[str]:
+                  t_start: float | None = None, renderer: str = "matplotlib",
+                  drawn: dict | None = None) -> list[str]:
     """Write every output of ``result`` into ``folder``; returns the file names.
-    ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK)."""
+    ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK);
+    ``drawn``: valve figures drawn already, by figure key (:func:`run`)."""
     from reedsim.report.files import (
         results_dict,
         write_fields,
@@ -100,7 +142,7 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     ctx.progress.step("meshes")
     files += write_fields(result, folder, ctx=ctx)
     ctx.progress.step("fields")
-    images = build_images(result, ctx, renderer=renderer) if figures else None
+    images = build_images(result, ctx, renderer=renderer, drawn=drawn) if figures else None
     files += [REPORT_NAME, TEXT_REPORT_NAME, RESULTS_NAME]
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
                         total_seconds=time.perf_counter() - t_start,
@@ -116,23 +158,22 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     return files
 
 
-def build_images(result, ctx, *, renderer: str = "matplotlib") -> dict:
-    """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``."""
+def build_images(result, ctx, *, renderer: str = "matplotlib",
+                 drawn: dict | None = None) -> dict:
+    """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``; ``drawn``: valve
+    figures drawn already, by figure key (used on a cache miss instead of drawing)."""
     from reedsim.report import plots
     from reedsim.report.render import RENDER_FORMAT
 
+    drawn = {} if drawn is None else drawn
     images = {"mesh": [], "modes": [], "flow": [], "motion": [], "cycle": []}
     for valve in VALVE_NAMES:
-        extra = {}
-        if renderer == "pyvista":       # the default's keys stay as they were
-            from reedsim.report.render_vtk import pyvista_version
+        key = _render_key(result, valve, renderer)
 
-            extra = {"renderer": renderer, "pyvista": pyvista_version()}
-        key = stage_key("render", modes=result.modes.keys[valve],
-                        flow=result.flows.keys[valve], matplotlib=_matplotlib_version(),
-                        format=RENDER_FORMAT, **extra)
-        pngs = ctx.cached("render", f"{valve} renders", key,
-                          lambda v=valve: _render_valve(result, v, renderer), RENDERS)
+        def draw(v=valve, k=key):
+            return drawn.pop(k) if k in drawn else _render_valve(result, v, renderer)
+
+        pngs = ctx.cached("render", f"{valve} renders", key, draw, RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",
                                f"{valve} reed: mesh on the planform with port disk, seat land "
                                "and clamp line"))

@@ -1,0 +1,50 @@
+"""``python -m reedsim.pipeline.precompile``: compile the cycle's numba kernels into numba's
+on-disk cache, the child process of :func:`start` (issue 16: the first run after installing).
+
+The child solves the default case's cycle with the constant-temperature inlet and an
+ideal gas in real-gas tables (:func:`rom._compile.compile_gas`: no CoolProp), which compiles
+every kernel a cycle uses (each has one signature: the arrays' types do not depend on the
+case), and evaluates the gas kernels Python calls. :mod:`rom._compile` has the rest: when a
+run starts it, how the parent waits, why it is safe.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+logger = logging.getLogger(__name__)
+
+COMMAND = [sys.executable, "-m", "reedsim.pipeline.precompile"]
+
+
+def start() -> bool:
+    """Start the child when the kernels are not in numba's cache; True when it runs."""
+    from rom import _compile
+
+    if "rom._jit" in sys.modules or _compile.cached():
+        return False          # loaded already, or numba would load them from the cache
+    return _compile.start(COMMAND)
+
+
+def compile_kernels() -> None:
+    """Compile (or load) every kernel a cycle solve uses."""
+    from reedcore.errors import ReedsimError
+    from reedsim import case as casemod
+    from reedsim.pipeline import build
+    from rom import _compile
+    from rom.cycle import simulate
+
+    case = casemod.load().replace({"suction_heating.model": "effectiveness"})
+    gas = _compile.compile_gas()
+    try:
+        simulate(build.cycle_inputs(case, gas=gas))
+    except (ReedsimError, ArithmeticError, ValueError) as exc:   # compiled all the same
+        logger.debug("compile cycle: %s", exc)
+    gas.state_ph(gas.rating.discharge_pressure_pa, 1.1 * gas.rating.inlet_enthalpy_j_kg)
+    gas.pressure_temperature(gas.rating.inlet_density_kg_m3,
+                             gas.rating.inlet_internal_energy_j_kg)
+
+
+if __name__ == "__main__":
+    compile_kernels()

@@ -66,14 +66,19 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     check_target(out, overwrite=overwrite)
     staging = make_staging(out)
     ctx = Context(cache=cache, progress=progress or NullProgress())
-    drawn: dict = {}   # valve figures drawn before the cycle (figure key -> PNGs)
+    drawn = _Drawn()
 
     def before_cycle(modes, flows):
         parts = _Parts(modes.meshes.geometries, modes.meshes, modes, flows)
-        for valve in VALVE_NAMES:
-            key = _render_key(parts, valve, renderer)
-            if ctx.cache is None or not ctx.cache.path("render", key).exists():
-                drawn[key] = _render_valve(parts, valve, renderer)
+        keys = {v: _render_key(parts, v, renderer) for v in VALVE_NAMES}
+        missing = {v: k for v, k in keys.items()
+                   if ctx.cache is None or not ctx.cache.path("render", k).exists()}
+        if missing and not _compile.running() and renderer == "matplotlib":
+            from reedsim.report import draw  # on the other core, beside the cycles
+
+            drawn.drawing = draw.start(parts, missing, renderer)
+        if drawn.drawing is None:   # here (the other core compiles the kernels)
+            drawn.figures = {k: _render_valve(parts, v, renderer) for v, k in missing.items()}
 
     precompile.start()   # the kernels compile on the other core while the stages run
     _cache.store_states()  # the inlet states the balance visits: no CoolProp import next time
@@ -88,7 +93,29 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
         raise
     finally:
         _compile.stop()   # not needed (a run that found every cycle in the stage cache)
+        drawn.close()
     return PipelineResult(**{**result.__dict__, "records": tuple(ctx.records)})
+
+
+class _Drawn:
+    """Valve figures drawn before the cycles (:func:`run`): in this process, or in the
+    drawing process (:mod:`reedsim.report.draw`), read back when first asked for."""
+
+    def __init__(self):
+        self.figures: dict = {}     # figure key -> PNGs
+        self.drawing = None         # a draw.Drawing not read back yet
+
+    def take(self, key: str):
+        """The figures of ``key`` (once), or ``None``: not drawn, or the drawing failed."""
+        if key not in self.figures and self.drawing is not None:
+            drawing, self.drawing = self.drawing, None
+            self.figures.update(drawing.result() or {})
+        return self.figures.pop(key, None)
+
+    def close(self) -> None:
+        if self.drawing is not None:
+            self.drawing.close()
+            self.drawing = None
 
 
 @dataclass(frozen=True)
@@ -116,10 +143,10 @@ def _render_key(result, valve: str, renderer: str) -> str:
 
 def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
                   t_start: float | None = None, renderer: str = "matplotlib",
-                  drawn: dict | None = None) -> list[str]:
+                  drawn: _Drawn | None = None) -> list[str]:
     """Write every output of ``result`` into ``folder``; returns the file names.
     ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK);
-    ``drawn``: valve figures drawn already, by figure key (:func:`run`)."""
+    ``drawn``: valve figures drawn already (:func:`run`)."""
     from reedsim.report.files import (
         results_dict,
         write_fields,
@@ -159,19 +186,20 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
 
 
 def build_images(result, ctx, *, renderer: str = "matplotlib",
-                 drawn: dict | None = None) -> dict:
+                 drawn: _Drawn | None = None) -> dict:
     """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``; ``drawn``: valve
-    figures drawn already, by figure key (used on a cache miss instead of drawing)."""
+    figures drawn already (used on a cache miss instead of drawing)."""
     from reedsim.report import plots
     from reedsim.report.render import RENDER_FORMAT
 
-    drawn = {} if drawn is None else drawn
+    drawn = _Drawn() if drawn is None else drawn
     images = {"mesh": [], "modes": [], "flow": [], "motion": [], "cycle": []}
     for valve in VALVE_NAMES:
         key = _render_key(result, valve, renderer)
 
         def draw(v=valve, k=key):
-            return drawn.pop(k) if k in drawn else _render_valve(result, v, renderer)
+            pngs = drawn.take(k)
+            return _render_valve(result, v, renderer) if pngs is None else pngs
 
         pngs = ctx.cached("render", f"{valve} renders", key, draw, RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",

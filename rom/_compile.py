@@ -158,12 +158,14 @@ def wait(timeout_s: float = WAIT_S) -> bool:
     except subprocess.TimeoutExpired:
         child.kill()
         child.wait()
+        _child_stderr()
         logger.warning("kernels: the compile process took more than %.0f s; compiling "
                        "in-process", timeout_s)
         return False
-    logger.info("kernels: waited %.2f s for the compile process", time.perf_counter() - t0)
+    logger.info("kernels: waited %.2f s for the compile process (%.2f s CPU in this "
+                "process so far)", time.perf_counter() - t0, time.process_time())
+    text = _child_stderr().strip().splitlines()
     if child.returncode != 0:
-        text = _child_stderr().strip().splitlines()
         logger.warning("kernels: the compile process failed (exit %s: %s); compiling "
                        "in-process", child.returncode, text[-1] if text else "no message")
         return False

@@ -4,7 +4,9 @@ on-disk cache, the child process of :func:`start` (issue 16: the first run after
 The child solves the default case's cycle with the constant-temperature inlet and an
 ideal gas in real-gas tables (:func:`rom._compile.compile_gas`: no CoolProp), which compiles
 every kernel a cycle uses (each has one signature: the arrays' types do not depend on the
-case), and evaluates the gas kernels Python calls. :mod:`rom._compile` has the rest: when a
+case), and evaluates the gas kernels Python calls. Loading the default case reads CoolProp's
+fluid names from the cache the parent filled when it loaded its own case (``reedsim run``
+loads the case before it starts the child), so the child does not import CoolProp either. :mod:`rom._compile` has the rest: when a
 run starts it, how the parent waits, why it is safe.
 """
 

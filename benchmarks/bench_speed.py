@@ -16,6 +16,10 @@ have two cores. The sweep tables (in-process, LocalCluster, external scheduler) 
 identical and have no failed point, always.
 
 ``--quick`` (CI): 100 sweep points, 2 repeats, no empty-cache or first-run ``reedsim run``.
+The first run (empty numba cache, property cache and stage cache; an editable install, not
+a fresh ``pip install .``) and the empty-cache runs are given as CPU time (user + system,
+the compile and drawing child processes included: ``os.wait4`` counts the children the
+command waited for) and wall time, the figure a user waits for.
 ``--no-sweep``: the command figures only (with the empty-cache runs unless ``--quick``).
 Without it the commands also report ``kernel_cold_compile``: the numba kernels compiled into
 an empty cache and one default-case ``simulate`` (the kernels' share of the first run).
@@ -52,7 +56,12 @@ TARGETS = {  # figure: (target, direction, unit, checked in CI)
     "run_warm_cpu_s": (2.0, "max", "s", True),
     # within 2x since the report draws without VTK (9.9-12 s CPU, 0.32 GB at load 7-9)
     "run_empty_cache_cpu_s": (10.0, "max", "s", True),
-    "run_first_after_install_cpu_s": (20.0, "max", "s", False),
+    # the issue's figures are wall times (what the user waits for); since session 6 the
+    # kernels compile and the valve figures are drawn in a second process beside the
+    # stages, so wall < CPU on two free cores (CPU includes those children)
+    "run_empty_cache_wall_s": (10.0, "max", "s", True),
+    "run_first_after_install_cpu_s": (20.0, "max", "s", True),
+    "run_first_after_install_wall_s": (20.0, "max", "s", True),
     "run_empty_cache_peak_memory_gb": (0.4, "max", "GB", True),
     "sweep_1_worker_points_per_cpu_s": (60.0, "min", "points/s", False),
     # a quick sweep is too short for two workers to pay for their start-up: 0.5-0.9x today
@@ -226,6 +235,8 @@ def main(argv=None) -> int:
     values["cycle_warm_wall_s"] = raw["cycle_warm"]["wall_s"]
     if "run_empty_cache" in raw:
         values["run_empty_cache_peak_memory_gb"] = raw["run_empty_cache"]["peak_memory_gb"]
+        values["run_empty_cache_wall_s"] = raw["run_empty_cache"]["wall_s"]
+        values["run_first_after_install_wall_s"] = raw["run_first_after_install"]["wall_s"]
     for k in ("sweep_1_worker_points_per_cpu_s", "sweep_2_workers_speedup",
               "sweep_external_scheduler_speedup"):
         values[k] = sweep.get(k)

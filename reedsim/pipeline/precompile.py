@@ -6,8 +6,8 @@ ideal gas in real-gas tables (:func:`rom._compile.compile_gas`: no CoolProp), wh
 every kernel a cycle uses (each has one signature: the arrays' types do not depend on the
 case), and evaluates the gas kernels Python calls. Loading the default case reads CoolProp's
 fluid names from the cache the parent filled when it loaded its own case (``reedsim run``
-loads the case before it starts the child), so the child does not import CoolProp either. :mod:`rom._compile` has the rest: when a
-run starts it, how the parent waits, why it is safe.
+loads the case before it starts the child), so the child does not import CoolProp either.
+:mod:`rom._compile` has the rest: how the parent waits, why it is safe.
 """
 
 from __future__ import annotations

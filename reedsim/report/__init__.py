@@ -57,6 +57,14 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     (:mod:`reedsim.report.publish`); on any error the staging folder is removed and
     ``out_dir`` is untouched. An existing ``out_dir`` must be empty or an earlier reedsim
     output holding only the files of its manifest, unless ``overwrite``.
+
+    Beside the stages (issue 16, docs/pipeline.md "Performance"): when numba's cache lacks
+    the kernels, a second process compiles them (:mod:`reedsim.pipeline.precompile`) while
+    this one meshes, solves the plates and flow tables and draws the valve figures; else the
+    valve figures are drawn in a second process (:mod:`reedsim.report.draw`) while this one
+    solves the cycles. The inlet states the shell balance visits are kept on disk
+    (:func:`rom._cache.store_states`), so a later run with warm property tables does not
+    import CoolProp. Neither changes a number or a figure byte.
     """
     from reedsim.pipeline import precompile
     from rom import _cache, _compile
@@ -81,6 +89,7 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
             drawn.figures = {k: _render_valve(parts, v, renderer) for v, k in missing.items()}
 
     precompile.start()   # the kernels compile on the other core while the stages run
+    stored = _cache.states_stored()
     _cache.store_states()  # the inlet states the balance visits: no CoolProp import next time
     try:
         result = compute(case, ctx=ctx, before_cycle=before_cycle if figures else None)
@@ -94,6 +103,7 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     finally:
         _compile.stop()   # not needed (a run that found every cycle in the stage cache)
         drawn.close()
+        _cache.store_states(stored)
     return PipelineResult(**{**result.__dict__, "records": tuple(ctx.records)})
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from reedcore import plain as p
@@ -56,28 +57,106 @@ def run(case: Case, out_dir: str | Path, *, cache: StageCache | None = None,
     (:mod:`reedsim.report.publish`); on any error the staging folder is removed and
     ``out_dir`` is untouched. An existing ``out_dir`` must be empty or an earlier reedsim
     output holding only the files of its manifest, unless ``overwrite``.
+
+    Beside the stages (issue 16, docs/pipeline.md "Performance"): when numba's cache lacks
+    the kernels, a second process compiles them (:mod:`reedsim.pipeline.precompile`) while
+    this one meshes, solves the plates and flow tables and draws the valve figures; else the
+    valve figures are drawn in a second process (:mod:`reedsim.report.draw`) while this one
+    solves the cycles. The inlet states the shell balance visits are kept on disk
+    (:func:`rom._cache.store_states`), so a later run with warm property tables does not
+    import CoolProp. Neither changes a number or a figure byte.
     """
+    from reedsim.pipeline import precompile
+    from rom import _cache, _compile
+
     t_start = time.perf_counter()
     out = Path(out_dir).absolute()
     check_target(out, overwrite=overwrite)
     staging = make_staging(out)
     ctx = Context(cache=cache, progress=progress or NullProgress())
+    drawn = _Drawn()
+
+    def before_cycle(modes, flows):
+        parts = _Parts(modes.meshes.geometries, modes.meshes, modes, flows)
+        keys = {v: _render_key(parts, v, renderer) for v in VALVE_NAMES}
+        missing = {v: k for v, k in keys.items()
+                   if ctx.cache is None or not ctx.cache.path("render", k).exists()}
+        if missing and not _compile.running() and renderer == "matplotlib":
+            from reedsim.report import draw  # on the other core, beside the cycles
+
+            drawn.drawing = draw.start(parts, missing, renderer)
+        if drawn.drawing is None:   # here (the other core compiles the kernels)
+            drawn.figures = {k: _render_valve(parts, v, renderer) for v, k in missing.items()}
+
+    precompile.start()   # the kernels compile on the other core while the stages run
+    stored = _cache.states_stored()
+    _cache.store_states()  # the inlet states the balance visits: no CoolProp import next time
     try:
-        result = compute(case, ctx=ctx)
+        result = compute(case, ctx=ctx, before_cycle=before_cycle if figures else None)
         write_outputs(result, staging, ctx=ctx, figures=figures, t_start=t_start,
-                      renderer=renderer)
+                      renderer=renderer, drawn=drawn)
         write_manifest(staging, __version__)
         publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    finally:
+        _compile.stop()   # not needed (a run that found every cycle in the stage cache)
+        drawn.close()
+        _cache.store_states(stored)
     return PipelineResult(**{**result.__dict__, "records": tuple(ctx.records)})
 
 
+class _Drawn:
+    """Valve figures drawn before the cycles (:func:`run`): in this process, or in the
+    drawing process (:mod:`reedsim.report.draw`), read back when first asked for."""
+
+    def __init__(self):
+        self.figures: dict = {}     # figure key -> PNGs
+        self.drawing = None         # a draw.Drawing not read back yet
+
+    def take(self, key: str):
+        """The figures of ``key`` (once), or ``None``: not drawn, or the drawing failed."""
+        if key not in self.figures and self.drawing is not None:
+            drawing, self.drawing = self.drawing, None
+            self.figures.update(drawing.result() or {})
+        return self.figures.pop(key, None)
+
+    def close(self) -> None:
+        if self.drawing is not None:
+            self.drawing.close()
+            self.drawing = None
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """What the valve figures are drawn from (a run's results before its cycles)."""
+
+    geometries: object
+    meshes: object
+    modes: object
+    flows: object
+
+
+def _render_key(result, valve: str, renderer: str) -> str:
+    """The stage-cache key of one valve's figures (mesh, modes, flow fields)."""
+    from reedsim.report.render import RENDER_FORMAT
+
+    extra = {}
+    if renderer == "pyvista":       # the default's keys stay as they were
+        from reedsim.report.render_vtk import pyvista_version
+
+        extra = {"renderer": renderer, "pyvista": pyvista_version()}
+    return stage_key("render", modes=result.modes.keys[valve], flow=result.flows.keys[valve],
+                     matplotlib=_matplotlib_version(), format=RENDER_FORMAT, **extra)
+
+
 def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
-                  t_start: float | None = None, renderer: str = "matplotlib") -> list[str]:
+                  t_start: float | None = None, renderer: str = "matplotlib",
+                  drawn: _Drawn | None = None) -> list[str]:
     """Write every output of ``result`` into ``folder``; returns the file names.
-    ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK)."""
+    ``renderer``: one of :data:`RENDERERS` (``"pyvista"`` draws the mode figures with VTK);
+    ``drawn``: valve figures drawn already (:func:`run`)."""
     from reedsim.report.files import (
         results_dict,
         write_fields,
@@ -100,7 +179,7 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     ctx.progress.step("meshes")
     files += write_fields(result, folder, ctx=ctx)
     ctx.progress.step("fields")
-    images = build_images(result, ctx, renderer=renderer) if figures else None
+    images = build_images(result, ctx, renderer=renderer, drawn=drawn) if figures else None
     files += [REPORT_NAME, TEXT_REPORT_NAME, RESULTS_NAME]
     data = results_dict(result, records=ctx.records, figures=figures, files=files,
                         total_seconds=time.perf_counter() - t_start,
@@ -116,23 +195,23 @@ def write_outputs(result, folder: Path, *, ctx, figures: bool = True,
     return files
 
 
-def build_images(result, ctx, *, renderer: str = "matplotlib") -> dict:
-    """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``."""
+def build_images(result, ctx, *, renderer: str = "matplotlib",
+                 drawn: _Drawn | None = None) -> dict:
+    """Figures by report section: ``{"mesh": [(png, alt, caption)], ...}``; ``drawn``: valve
+    figures drawn already (used on a cache miss instead of drawing)."""
     from reedsim.report import plots
     from reedsim.report.render import RENDER_FORMAT
 
+    drawn = _Drawn() if drawn is None else drawn
     images = {"mesh": [], "modes": [], "flow": [], "motion": [], "cycle": []}
     for valve in VALVE_NAMES:
-        extra = {}
-        if renderer == "pyvista":       # the default's keys stay as they were
-            from reedsim.report.render_vtk import pyvista_version
+        key = _render_key(result, valve, renderer)
 
-            extra = {"renderer": renderer, "pyvista": pyvista_version()}
-        key = stage_key("render", modes=result.modes.keys[valve],
-                        flow=result.flows.keys[valve], matplotlib=_matplotlib_version(),
-                        format=RENDER_FORMAT, **extra)
-        pngs = ctx.cached("render", f"{valve} renders", key,
-                          lambda v=valve: _render_valve(result, v, renderer), RENDERS)
+        def draw(v=valve, k=key):
+            pngs = drawn.take(k)
+            return _render_valve(result, v, renderer) if pngs is None else pngs
+
+        pngs = ctx.cached("render", f"{valve} renders", key, draw, RENDERS)
         images["mesh"].append((pngs["mesh"], f"{valve} reed mesh",
                                f"{valve} reed: mesh on the planform with port disk, seat land "
                                "and clamp line"))

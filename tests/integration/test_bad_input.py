@@ -84,6 +84,10 @@ def test_no_rendering_fails_cleanly(cold_run, coarse_case, tmp_path, monkeypatch
         shutil.copytree(cold_run.cache / stage, cache / stage)
     monkeypatch.setattr(FigureCanvasAgg, "buffer_rgba",
                         lambda self: np.full((300, 400, 4), 255, np.uint8))
+    # the valve figures are drawn here, not in the drawing process (which would not see the
+    # patched canvas; a broken canvas there fails the child, and the run draws them here:
+    # tests/reedsim/test_run_overlap.py)
+    monkeypatch.setattr("reedsim.report.draw.start", lambda *args, **kwargs: None)
     out = tmp_path / "out"
     run = run_cli(coarse_case, out, cache)
     assert run.code == 2

@@ -70,6 +70,9 @@ def run(args) -> int:
 
     handler = _open_log(args.log)
     try:
+        from reedsim.pipeline import precompile
+
+        precompile.start()   # the kernels compile while the case loads and the stages run
         case = load_case(args)
         cache = None if args.no_cache else StageCache(Path(args.cache) if args.cache else None)
         progress = pipeline.NullProgress() if args.quiet else StageProgress()

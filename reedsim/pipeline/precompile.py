@@ -4,9 +4,9 @@ on-disk cache, the child process of :func:`start` (issue 16: the first run after
 The child solves the default case's cycle with the constant-temperature inlet and an
 ideal gas in real-gas tables (:func:`rom._compile.compile_gas`: no CoolProp), which compiles
 every kernel a cycle uses (each has one signature: the arrays' types do not depend on the
-case), and evaluates the gas kernels Python calls. Loading the default case reads CoolProp's
-fluid names from the cache the parent filled when it loaded its own case (``reedsim run``
-loads the case before it starts the child), so the child does not import CoolProp either.
+case), and evaluates the gas kernels Python calls. The embedded case's refrigerant is not
+checked against CoolProp's fluid names (their first reading imports CoolProp), so the child
+never imports CoolProp, and ``reedsim run`` starts it before it loads the user's case.
 :mod:`rom._compile` has the rest: how the parent waits, why it is safe.
 """
 
@@ -33,10 +33,14 @@ def compile_kernels() -> None:
     """Compile (or load) every kernel a cycle solve uses."""
     from reedcore.errors import ReedsimError
     from reedsim import case as casemod
+    from reedsim.case import casefile
     from reedsim.pipeline import build
     from rom import _compile
     from rom.cycle import simulate
 
+    # the embedded case's refrigerant needs no check against CoolProp's fluid names here
+    # (reading them imports CoolProp when the parent has not cached them yet)
+    casefile._known_fluids = lambda: frozenset({"R600A"})
     case = casemod.load().replace({"suction_heating.model": "effectiveness"})
     gas = _compile.compile_gas()
     try:

@@ -40,14 +40,11 @@ def test_child_fills_the_cache_a_real_cycle_then_only_loads(tmp_path, monkeypatc
     numba_dir = tmp_path / "numba"
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(numba_dir))
     assert not _compile.cached()                      # empty folder: not cached
-    from reedsim import case as casemod
-
-    casemod.load()   # as `reedsim run` does before it starts the child (CoolProp's fluids)
     child = subprocess.run(
         PY + ["import sys; from reedsim.pipeline.precompile import compile_kernels; "
               "compile_kernels(); print('CoolProp' in sys.modules)"],
-        env=_env(NUMBA_CACHE_DIR=str(numba_dir)), capture_output=True, text=True,
-        cwd=ROOT, check=True)
+        env=_env(NUMBA_CACHE_DIR=str(numba_dir), REEDSIM_CACHE_DIR=str(tmp_path / "empty")),
+        capture_output=True, text=True, cwd=ROOT, check=True)
     assert child.stdout.split() == ["False"]          # compiled without CoolProp
     assert _compile.cached()
     # a real-gas cycle of the default case (the shell balance, CoolProp tables) in a fresh

@@ -237,6 +237,19 @@ def test_a_bounded_limit_cycle_is_averaged_a_wide_one_is_not():
     assert small["average_mean"]["inlet"] == pytest.approx(-1.0, abs=1.6e-3)
 
 
+def _inlet_flux_log(fluxes) -> str:
+    """A simpleFoam log with residuals below the ceilings and the given inlet flux per
+    iteration (iterations 1, 2, ...): what ResidualMonitor reads."""
+    log = []
+    for n, phi in enumerate(fluxes, start=1):
+        log += [f"Time = {n}",
+                "smoothSolver:  Solving for Ux, Initial residual = 1e-3, Final residual = 1e-5",
+                "GAMG:  Solving for p, Initial residual = 1e-5, Final residual = 1e-7",
+                f"    sum(inlet) of phi = {phi!r}",
+                "ExecutionTime = 1 s  ClockTime = 1 s"]
+    return "\n".join(log) + "\n"
+
+
 def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not():
     """AVERAGE_AFTER (session 5; 800 since session 6, was 1000): a run that has not settled
     by iteration 800 stops there
@@ -245,16 +258,10 @@ def test_a_limit_cycle_about_a_fixed_mean_is_stopped_early_a_drifting_one_is_not
     from cfd.openfoam import AVERAGE_AFTER, ResidualMonitor
 
     def monitor(drift):
-        log = []
-        for n in range(1, 1301):
-            wobble = 0.008 * math.sin(n / 7.0) + drift * n
-            log += [f"Time = {n}",
-                    "smoothSolver:  Solving for Ux, Initial residual = 1e-3, Final residual = 1",
-                    "GAMG:  Solving for p, Initial residual = 1e-5, Final residual = 1e-7",
-                    f"    sum(inlet) of phi = {-1.0 - wobble!r}",
-                    "ExecutionTime = 1 s  ClockTime = 1 s"]
+        log = _inlet_flux_log(-1.0 - 0.008 * math.sin(n / 7.0) - drift * n
+                              for n in range(1, 1301))
         m = ResidualMonitor({"U": 1e-2, "p": 1e-4}, average_after=AVERAGE_AFTER)
-        stopped = m.feed("\n".join(log) + "\n")
+        stopped = m.feed(log)
         return stopped, m.record()
 
     stopped, record = monitor(0.0)
@@ -318,16 +325,10 @@ def test_a_decision_is_final():
     load): a limit cycle that is averaged at 800 and then goes steady stays averaged."""
     from cfd.openfoam import AVERAGE_AFTER, ResidualMonitor
 
-    log = []
-    for n in range(1, AVERAGE_AFTER + 400):
-        wobble = 0.008 * math.sin(n / 7.0) if n <= AVERAGE_AFTER else 0.0
-        log += [f"Time = {n}",
-                "smoothSolver:  Solving for Ux, Initial residual = 1e-3, Final residual = 1e-5",
-                "GAMG:  Solving for p, Initial residual = 1e-5, Final residual = 1e-7",
-                f"    sum(inlet) of phi = {-1.0 - wobble!r}",
-                "ExecutionTime = 1 s  ClockTime = 1 s"]
+    log = _inlet_flux_log(-1.0 - (0.008 * math.sin(n / 7.0) if n <= AVERAGE_AFTER else 0.0)
+                          for n in range(1, AVERAGE_AFTER + 400))
     monitor = ResidualMonitor({"U": 1e-2, "p": 1e-4}, average_after=AVERAGE_AFTER)
-    monitor.feed("\n".join(log) + "\n")
+    monitor.feed(log)
     record = monitor.record()
     assert record["averaged_at"] == AVERAGE_AFTER and not record["converged"]
     assert record["iterations"] == AVERAGE_AFTER and record["iterations_after_decision"] > 200

@@ -32,14 +32,8 @@ from cfd.registry import get_backend
 from cfd.table import flow_table
 from geometry.errors import GeometryError
 from geometry.sections import FlowSection, flow_section
-
-D, W, S = 6.5e-3, 9e-3, 5e-4  # the default suction valve: port, reed width, land
-COARSE = MeshSettings(resolution=0.5)
-
-
-def _section(kind, lift_over_d, *, land=S, width=W):
-    return flow_section(kind, lift_m=lift_over_d * D, port_diameter_m=D, reed_width_m=width,
-                        seat_land_width_m=land)
+from tests.cfd.ns_support import COARSE, D, S, W
+from tests.cfd.ns_support import suction_section as _section
 
 
 @pytest.mark.slow

@@ -24,7 +24,6 @@ import numpy as np
 import pytest
 
 from cfd.navier_stokes import (
-    MeshSettings,
     mesh_section,
     solve_backend_sequence,
     solve_section,
@@ -32,16 +31,14 @@ from cfd.navier_stokes import (
 from cfd.navier_stokes_warm import section_at_lift, transfer
 from cfd.table import flow_table
 from geometry.sections import flow_section
+from tests.cfd.ns_support import COARSE, D, S, W, suction_section
 
-D, W, S = 6.5e-3, 9e-3, 5e-4  # the default suction valve: port, reed width, land
-COARSE = MeshSettings(resolution=0.5)
 #: warm against cold: both meet Newton's 1e-9 velocity-update tolerance (module docstring)
 SAME_SOLUTION_RTOL = 1e-7
 
 
 def _section(lift_over_d, kind="axisymmetric"):
-    return flow_section(kind, lift_m=lift_over_d * D, port_diameter_m=D, reed_width_m=W,
-                        seat_land_width_m=S)
+    return suction_section(kind, lift_over_d)
 
 
 def test_section_at_lift_is_the_section_built_at_that_lift():

@@ -57,12 +57,11 @@ def lift_tops(case: Case, *, cache=None) -> dict[str, float | None]:
     reach the stop). With a stage ``cache`` (:class:`reedsim.pipeline.cache.StageCache`)
     stored on disk under the case's hash (read back each time, so a corrupt entry is
     reported and recomputed like any other), else remembered in the process."""
-    key = cs.with_flow_backend(case, "analytic").hash()  # the probe ignores the backend
+    key = _case_key(case)
     if cache is not None:
-        from reedsim.pipeline.cache import PLAIN, stage_key
+        from reedsim.pipeline.cache import PLAIN
 
-        tree, _hit = cache.cached("lift_range", stage_key("lift_range", case=key),
-                                  lambda: _probe(case), PLAIN)
+        tree, _hit = cache.cached("lift_range", _stage_key(key), lambda: _probe(case), PLAIN)
         return {v: None if tree.get(v) is None else float(tree[v]) for v in cs.VALVE_NAMES}
     if key not in _PROBED:
         _PROBED[key] = _probe(case)
@@ -72,17 +71,26 @@ def lift_tops(case: Case, *, cache=None) -> dict[str, float | None]:
 def known_lift_tops(case: Case, *, cache=None) -> dict[str, float | None] | None:
     """:func:`lift_tops` when it needs no probe cycle now (stored in ``cache`` or in the
     process, or no valve is probed), else ``None``; never solves a cycle."""
-    key = cs.with_flow_backend(case, "analytic").hash()
+    key = _case_key(case)
     if cache is not None:
-        from reedsim.pipeline.cache import stage_key
-
-        if cache.path("lift_range", stage_key("lift_range", case=key)).exists():
+        if cache.path("lift_range", _stage_key(key)).exists():
             return lift_tops(case, cache=cache)
     elif key in _PROBED:
         return dict(_PROBED[key])
     if _probe_valves(case) is None:
         return lift_tops(case, cache=cache)          # nothing to probe: no cycle
     return None
+
+
+def _case_key(case: Case) -> str:
+    """The case hash the probe's result is kept under (the probe ignores the flow backend)."""
+    return cs.with_flow_backend(case, "analytic").hash()
+
+
+def _stage_key(case_key: str) -> str:
+    from reedsim.pipeline.cache import stage_key
+
+    return stage_key("lift_range", case=case_key)
 
 
 def _probe_valves(case: Case):

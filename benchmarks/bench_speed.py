@@ -14,7 +14,7 @@ of the same sweep in the same run. ``--check`` exits 1 when a checked figure is 
 ones not met within 2x yet: docs/pipeline.md "Performance"). Timings are checked only when
 the machine was not busy (1-minute load average below the core count at the start and
 before the sweeps): beside other jobs even CPU times grow by half, and two workers cannot
-have two cores. The sweep tables (in-process, LocalCluster, external scheduler) must be
+have two cores. The sweep tables (in-process, two local workers, external scheduler) must be
 identical and have no failed point, always.
 
 ``--quick`` (CI): 100 sweep points, 2 repeats, no empty-cache or first-run ``reedsim run``.
@@ -34,6 +34,10 @@ whether the children could write ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` uns
 set every start compiles the sources again (about 0.1-0.3 s per command).
 ``--scheduler ADDRESS``: also time the sweep on that dask scheduler (its workers) against
 the in-process sweep, and check that the two tables are identical.
+The two-worker sweep is what ``reedsim sweep --workers 2`` runs (local worker processes forked
+from this process, a new pool per sweep, so the pool's start is in the figure).
+``sweep_command_2_workers_speedup`` (full runs only, reported): the whole ``reedsim sweep``
+command with ``--workers 1`` against ``--workers 2``, start-up and study folder included.
 ``sweep_2_workers_cpu_speedup`` (and ``sweep_external_scheduler_cpu_speedup``): the
 in-process sweep's CPU over the busiest worker's CPU in the fastest run; on a machine whose
 other jobs hold the cores this is the speed-up two free cores would give (reported only).
@@ -69,6 +73,9 @@ TARGETS = {  # figure: (target, direction, unit, checked in CI)
     # a quick sweep is too short for two workers to pay for their start-up: 0.5-0.9x today
     "sweep_2_workers_speedup": (1.8, "min", "x", False),
     "sweep_external_scheduler_speedup": (1.7, "min", "x", False),
+    # the whole `reedsim sweep` command, 1 against 2 workers: its start-up (imports,
+    # CoolProp's 3-4 s fluid library, the reference point) runs once, on one core
+    "sweep_command_2_workers_speedup": (1.8, "min", "x", False),
 }
 
 
@@ -156,7 +163,7 @@ def _table_text(table) -> str:
 
 def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
     from reedsim import case as casemod
-    from reedsim.studies.execute import DaskExecutor, SerialExecutor
+    from reedsim.studies.execute import DaskExecutor, SerialExecutor, make_executor
     from reedsim.studies.study import Study
     from reedsim.studies.sweep import run_sweep
 
@@ -164,22 +171,26 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
     case = casemod.load()
     params = _sweep_params(points)
     n = len(params[0].values) * len(params[1].values)
-    execs = {"serial": SerialExecutor(), "dask2": DaskExecutor(workers=2)}
+    # "workers2": what `reedsim sweep --workers 2` runs (local worker processes, forked from
+    # this process): a new pool for every sweep, so its start is in the figure, as a user
+    # waits for it; "external": a dask scheduler and its workers, started beforehand
+    execs = {"serial": SerialExecutor, "workers2": lambda: make_executor(workers=2)}
     if scheduler:
-        execs["external"] = DaskExecutor(address=scheduler)
+        external = DaskExecutor(address=scheduler)
+        execs["external"] = lambda: external
     wall = {k: float("inf") for k in execs}
-    # the in-process sweep runs in this thread; the open LocalCluster's scheduler and
-    # client threads live in this process too (about 10 % of a 400-point sweep's process
-    # CPU at load 10): its CPU is this thread's, the process's is reported beside it
+    # the in-process sweep's CPU is this thread's (the process's is reported beside it)
     cpu_serial, cpu_serial_process = float("inf"), float("inf")
     worker_cpu = {}   # the busiest worker's CPU seconds, from the fastest run
     tables = {}
     try:
-        for ex in execs.values():  # warm-up: worker start, numba load, gas tables
-            run_sweep(Study(case, executor=ex), _sweep_params(8))
+        run_sweep(Study(case), _sweep_params(8))  # warm-up: numba load, gas tables
+        if scheduler:
+            run_sweep(Study(case, executor=external), _sweep_params(8))  # worker start
         for _ in range(repeats):  # interleaved: every executor sees the same machine load
-            for name, ex in execs.items():
-                w0 = None if name == "serial" else ex.client.run(time.process_time)
+            for name, make in execs.items():
+                ex = make()
+                w0 = _worker_cpu(ex)
                 c0, p0, t0 = time.thread_time(), time.process_time(), time.perf_counter()
                 tables[name] = run_sweep(Study(case, executor=ex), params)
                 elapsed = time.perf_counter() - t0
@@ -187,29 +198,69 @@ def sweep_figures(points: int, repeats: int, scheduler: str | None) -> dict:
                     cpu_serial = min(cpu_serial, time.thread_time() - c0)
                     cpu_serial_process = min(cpu_serial_process, time.process_time() - p0)
                 elif elapsed < wall[name]:
-                    w1 = ex.client.run(time.process_time)
+                    w1 = _worker_cpu(ex)
                     worker_cpu[name] = max(w1[w] - w0.get(w, 0.0) for w in w1)
                 wall[name] = min(wall[name], elapsed)
+                if name != "external":
+                    ex.close()
     finally:
-        for ex in execs.values():
-            ex.close()
+        if scheduler:
+            external.close()
     revolutions = [o.row.get("cycles_to_converge") or 0 for o in tables["serial"].outcomes]
     out = {"points": n, "load_average_before": load_before, "serial_wall_s": wall["serial"],
            "serial_cpu_s": cpu_serial, "serial_process_cpu_s": cpu_serial_process,
            "revolutions_per_point": sum(revolutions) / max(len(revolutions), 1),
-           "dask_2_workers_wall_s": wall["dask2"],
+           "workers_2_wall_s": wall["workers2"],
            "failed_points": sum(t.failed for t in tables.values()),
            "identical_tables": len({_table_text(t) for t in tables.values()}) == 1,
            "sweep_1_worker_points_per_cpu_s": n / cpu_serial,
            "sweep_1_worker_points_per_wall_s": n / wall["serial"],
-           "sweep_2_workers_speedup": wall["serial"] / wall["dask2"],
+           "sweep_2_workers_speedup": wall["serial"] / wall["workers2"],
            # in-process CPU over the busiest worker's CPU: the wall-time speed-up two free
            # cores would give (the per-point work is what the workers' CPU is)
-           "sweep_2_workers_cpu_speedup": cpu_serial / worker_cpu["dask2"]}
+           "sweep_2_workers_cpu_speedup": cpu_serial / worker_cpu["workers2"]}
     if scheduler:
         out["external_wall_s"] = wall["external"]
         out["sweep_external_scheduler_speedup"] = wall["serial"] / wall["external"]
         out["sweep_external_scheduler_cpu_speedup"] = cpu_serial / worker_cpu["external"]
+    return out
+
+
+def _worker_cpu(ex) -> dict:
+    """CPU seconds (user + system) of each worker process of ``ex`` so far."""
+    if hasattr(ex, "client"):   # dask: asked of every worker
+        return ex.client.run(time.process_time)
+    import psutil   # a dependency of dask.distributed
+
+    out = {}
+    for pid in getattr(ex, "worker_pids", list)():
+        try:
+            t = psutil.Process(pid).cpu_times()
+        except psutil.Error:   # already gone
+            continue
+        out[pid] = t.user + t.system
+    return out
+
+
+def cli_sweep_figures(points: int, repeats: int) -> dict:
+    """The same sweep as a user runs it, ``reedsim sweep --workers 1`` against
+    ``--workers 2``: wall time of the whole command (start-up, the reference point, the
+    points, the study folder and its HTML report, no figures), min over ``repeats``."""
+    a = max(2, int(round(points ** 0.5)))
+    vary = ["--vary", f"suction_valve.mass_ratio=0.8:1.6:{a}",
+            "--vary", f"discharge_valve.stiffness_ratio=0.8:2.0:{max(2, points // a)}"]
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            for w in (1, 2):
+                folder = os.path.join(tmp, f"w{w}-{time.perf_counter_ns()}")
+                r = _child([*REEDSIM, "sweep", *vary, "--workers", str(w), "--no-progress",
+                            "--no-plots", "--out", folder])
+                key = f"workers_{w}"
+                if key not in out or r["wall_s"] < out[key]["wall_s"]:
+                    out[key] = {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"]}
+    out["points"] = a * max(2, points // a)
+    out["speedup"] = out["workers_1"]["wall_s"] / out["workers_2"]["wall_s"]
     return out
 
 
@@ -248,6 +299,9 @@ def main(argv=None) -> int:
     for k in ("sweep_1_worker_points_per_cpu_s", "sweep_2_workers_speedup",
               "sweep_external_scheduler_speedup"):
         values[k] = sweep.get(k)
+    if not (args.quick or args.no_sweep):
+        sweep["command"] = cli_sweep_figures(points, repeats)
+        values["sweep_command_2_workers_speedup"] = sweep["command"]["speedup"]
     figures = {name: _entry(name, values.get(name)) for name in TARGETS}
     busy = max(load_start, sweep["load_average_before"]) >= (os.cpu_count() or 1)
     for f in figures.values():

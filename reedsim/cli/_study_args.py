@@ -6,8 +6,8 @@ from __future__ import annotations
 def add_execution_arguments(parser) -> None:
     g = parser.add_argument_group("execution")
     g.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes of the local dask cluster (default: one per core); "
-                        "1 runs everything in this process")
+                   help="local worker processes (default: one per core); 1 runs everything "
+                        "in this process")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on an existing dask cluster, e.g. tcp://host:8786")
     g.add_argument("--retry-failed", action="store_true",

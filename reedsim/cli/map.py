@@ -1,7 +1,7 @@
 """``reedsim map [CASE] (--points MAP.csv | --grid "te=..;tc=..[;rpm=..]") [--json] [--out DIR]``.
 
 Capacity, power, COP, EER, mass flow, volumetric efficiency, discharge temperature and valve
-figures at every operating point, run in parallel like ``reedsim sweep`` (dask LocalCluster,
+figures at every operating point, run in parallel like ``reedsim sweep`` (local worker processes,
 ``--workers``, ``--scheduler``). ``--points`` reads a measured-map CSV (docs/calibration.md):
 measured values are shown beside the predictions with their error. ``--grid`` takes
 evaporating (``te``) and condensing (``tc``) temperatures in C and speeds (``rpm``), each

@@ -11,14 +11,19 @@ converged state, the sweep's choice): a point's numbers are then a function of t
 alone, bit for bit the same whatever the number of workers, the chains or the order, and
 the points are batched into independent tasks of many points (no task waits on another).
 
-Both executors call ``on_done(outcome)`` in the client process as each point finishes; the
+Every executor calls ``on_done(outcome)`` in the client process as each point finishes; the
 study writes the result there, so a remote cluster needs no shared file system.
+
+Three executors: :class:`SerialExecutor` (this process), :class:`ProcessExecutor` (worker
+processes on this machine, ``--workers N``) and :class:`DaskExecutor` (a dask.distributed
+cluster, ``--scheduler ADDRESS``; also a LocalCluster when asked for by name).
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import sys
 from collections.abc import Callable, Sequence
 
 from reedsim.studies import evaluate as ev
@@ -130,6 +135,154 @@ def prepare_worker() -> bool:
     except ImportError:
         return False
     return True
+
+
+def _start_method() -> str:
+    """``fork`` on Linux (the workers start from this process's memory: the compiled kernels,
+    CoolProp's fluid library and the gas tables it has loaded, nothing to import again);
+    ``spawn`` elsewhere (macOS and Windows, where forking a process that has loaded system
+    frameworks is unsafe; each worker then imports and loads what it needs itself)."""
+    return "fork" if sys.platform.startswith("linux") else "spawn"
+
+
+def _worker_init() -> None:
+    """In a local worker process, once: leave Ctrl-C to the client (which stops the pool,
+    so an interrupted study prints no traceback per worker) and load the kernels when the
+    worker did not inherit them (``spawn``)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if _start_method() != "fork":
+        prepare_worker()
+
+
+class ProcessExecutor:
+    """Worker processes on this machine (``--workers N``): a process pool, one
+    single-threaded worker per core by default.
+
+    On Linux the workers are forked from this process when the first batch of tasks is
+    submitted, so they start in milliseconds with what this process has already loaded: the
+    cycle's compiled kernels, CoolProp's fluid library (3-4 s to load in each new process)
+    and the gas tables. A sweep computes its reference point first, in this process (it is
+    the one point every other point waits for), so its workers are forked warm; a 400-point
+    sweep on two workers then spends its wall time on the points, not on starting a cluster
+    (docs/studies.md "Performance"). Tasks are the same as on dask: chains of up to
+    ``points_per_task`` points, or the falling-size batches of an unchained run
+    (:func:`independent_chunks`); a chain's next task is submitted when its previous one
+    returns, warm-started from the chain's last success (as :class:`SerialExecutor` does).
+
+    A worker that dies (killed, out of memory, a crash in compiled code) breaks the pool: the
+    points not finished are recorded as failed with that reason (``--retry-failed`` runs them
+    again) and the next :meth:`run` starts a new pool.
+    """
+
+    in_process = False
+
+    def __init__(self, *, workers: int | None = None, points_per_task: int = 4):
+        self.points_per_task = max(1, int(points_per_task))
+        self.n_workers = max(1, int(workers or os.cpu_count() or 1))
+        self._pool = None
+
+    @property
+    def workers(self) -> int:
+        return self.n_workers
+
+    def _get_pool(self):
+        if self._pool is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            if _start_method() == "fork":
+                # the compiled kernels once here, not once per worker (CoolProp only when
+                # this process has loaded it: an ideal-gas study never needs it)
+                import rom._gas  # noqa: F401
+                import rom._kernels  # noqa: F401
+
+            logger.info("starting %d local worker processes (%s)", self.n_workers,
+                        _start_method())
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.n_workers, initializer=_worker_init,
+                mp_context=multiprocessing.get_context(_start_method()))
+        return self._pool
+
+    def worker_pids(self) -> list[int]:
+        """The process ids of the running workers (empty before the first pool starts)."""
+        procs = getattr(self._pool, "_processes", None) or {}
+        return sorted(int(p) for p in procs)
+
+    def run(self, chains: Chains, on_done: Callable[[ev.Outcome], None], *, start=None,
+            chained: bool = True):
+        if self._pool is None and sum(len(c) for c in chains) == 1:
+            # one point (a sweep's reference): here, which also loads what the workers
+            # will inherit; no pool for a single task
+            SerialExecutor().run(chains, on_done, start=start, chained=chained)
+            return
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        pool, k = self._get_pool(), self.points_per_task
+        pending = {}   # future -> (chain number or None, its tasks)
+        queues, warm = [], []
+
+        def submit(n, chunk, prev):
+            pending[pool.submit(_evaluate_chunk, chunk, None, prev, chained)] = (n, chunk)
+
+        if not chained:   # every point from `start`: independent batches of many points
+            flat = [t for chain in chains for t in chain]
+            for chunk in independent_chunks(flat, self.workers, k):
+                submit(None, chunk, start)
+        else:
+            for n, chain in enumerate(chains):
+                queues.append([list(chain[i:i + k]) for i in range(0, len(chain), k)])
+                warm.append(_chain_start(start, n))
+                if queues[n]:
+                    submit(n, queues[n].pop(0), warm[n])
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    n, chunk = pending.pop(fut)
+                    outs = self._results(fut, chunk)
+                    for out in outs:
+                        if n is not None and out.status == "ok":
+                            warm[n] = out.warm   # only the state travels to the worker
+                        on_done(out)
+                    if n is not None and queues[n]:
+                        submit(n, queues[n].pop(0), warm[n])
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            self._stop(kill=True)
+            raise
+
+    def _results(self, fut, chunk: list[ev.PointTask]) -> list[ev.Outcome]:
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return fut.result()
+        except BrokenProcessPool as exc:
+            self._stop(kill=True)   # unusable now; the next run starts a new one
+            why = f"a worker process died ({exc})"
+        except Exception as exc:  # noqa: BLE001 - an unpicklable task or result: record, go on
+            why = f"{type(exc).__name__}: {exc}"
+        return [ev.Outcome(t.key, t.index, t.point, "error", error=why) for t in chunk]
+
+    def _stop(self, *, kill: bool) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if kill:
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+    def close(self) -> None:
+        self._stop(kill=False)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 class DaskExecutor:
@@ -245,10 +398,10 @@ def _results(fut, chunk: list[ev.PointTask]) -> list[ev.Outcome]:
 
 
 def make_executor(*, workers: int | None = None, scheduler: str | None = None):
-    """``--workers 1`` -> in-process; ``--scheduler ADDRESS`` -> that cluster; else a
-    LocalCluster with ``workers`` (default: one per core) worker processes."""
+    """``--workers 1`` -> in-process; ``--scheduler ADDRESS`` -> that dask cluster; else
+    ``workers`` (default: one per core) local worker processes (:class:`ProcessExecutor`)."""
     if scheduler is not None:
         return DaskExecutor(address=scheduler)
     if workers == 1:
         return SerialExecutor()
-    return DaskExecutor(workers=workers)
+    return ProcessExecutor(workers=workers)

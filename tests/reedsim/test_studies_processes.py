@@ -98,3 +98,23 @@ def test_a_dead_worker_fails_its_points_and_the_next_run_gets_a_new_pool(monkeyp
         monkeypatch.setitem(ev.EVALUATORS, "cycle", _CYCLE)
         retry = run_sweep(Study(case, executor=ex), params)
         assert retry.failed == 0 and len(ex.worker_pids()) == 2
+
+
+@pytest.mark.slow
+def test_process_pool_runs_the_pipeline_route(tmp_path):
+    """Plate FEM and computed flow tables in forked workers (gmsh and the FEM were already
+    used by the study's process for the reference point): each thickness is meshed and
+    solved once, in a worker, and the rows equal the in-process ones."""
+    from tests.reedsim.test_studies_pipeline import _coarse_changes
+
+    case = casemod.load().replace(_coarse_changes())
+    params = [parse_sweep("suction_valve.reed.thickness_m=0.00018,0.0002,0.00022")]
+    cache = ev.CacheSpec(str(tmp_path / "stages"))
+    ev.clear_memo()
+    with ProcessExecutor(workers=2) as ex:
+        pooled = run_sweep(Study(case, executor=ex, route="pipeline", cache=cache), params)
+    assert pooled.failed == 0, [o.error for o in pooled.outcomes]
+    ev.clear_memo()
+    local = run_sweep(Study(case, route="pipeline", cache=ev.CacheSpec(enabled=False)), params)
+    assert _rows(pooled) == _rows(local)
+    assert len(list((tmp_path / "stages" / "modes").glob("*.npz"))) == 4  # 3 suction + 1

@@ -230,7 +230,7 @@ def _worker_cpu(ex) -> dict:
     """CPU seconds (user + system) of each worker process of ``ex`` so far."""
     if hasattr(ex, "client"):   # dask: asked of every worker
         return ex.client.run(time.process_time)
-    import psutil   # a dependency of dask.distributed
+    import psutil  # a dependency of dask.distributed
 
     out = {}
     for pid in getattr(ex, "worker_pids", list)():

@@ -1,8 +1,10 @@
-"""Cycle-only sweep throughput (points/s/core) and the speed-up with 2 dask workers.
+"""Cycle-only sweep throughput (points/s/core) and the speed-up with 2 workers (local worker
+processes, dask).
 
 Run: python benchmarks/bench_studies.py [--points N] [--repeats R] [--no-pipeline]
-[--scheduler ADDRESS]. Prints one JSON object. Each configuration (in-process, LocalCluster
-with 1 and 2 workers, an external scheduler) is opened and warmed up (worker start-up, numba
+[--scheduler ADDRESS]. Prints one JSON object. Each configuration (in-process, 2 local
+worker processes (``--workers 2``), LocalCluster with 1 and 2 workers, an external scheduler)
+is opened and warmed up (worker start-up, numba
 load, gas tables) before each timed run and closed after it, one cluster at a time; a
 ratio-only sweep (suction mass ratio x discharge stiffness ratio: only the cycle reruns) is
 timed ``repeats`` times, interleaved; the minimum wall time is reported (the machine is
@@ -35,7 +37,7 @@ import time
 
 from reedsim import case as casemod
 from reedsim.studies import evaluate as ev
-from reedsim.studies.execute import DaskExecutor, SerialExecutor
+from reedsim.studies.execute import DaskExecutor, ProcessExecutor, SerialExecutor
 from reedsim.studies.parameters import parse_sweep
 from reedsim.studies.study import Study
 from reedsim.studies.sweep import run_sweep
@@ -55,6 +57,14 @@ def _process_cpu(ex) -> dict:
     """CPU seconds so far of this process, each worker and an external scheduler."""
     out = {"client": time.process_time()}
     if getattr(ex, "in_process", False):
+        return out
+    if isinstance(ex, ProcessExecutor):
+        import psutil  # a dependency of dask.distributed
+
+        out["workers"] = {}
+        for pid in ex.worker_pids():
+            t = psutil.Process(pid).cpu_times()
+            out["workers"][pid] = t.user + t.system
         return out
     client = ex.client
     out["workers"] = client.run(time.process_time)
@@ -144,8 +154,8 @@ def main() -> None:
     n = len(params[0].values) * len(params[1].values)
     out = {"points": n, "repeats": args.repeats, "cores": os.cpu_count(),
            "load_average_start": os.getloadavg()}
-    configs = {"serial": SerialExecutor, "dask1": lambda: DaskExecutor(workers=1),
-               "dask2": lambda: DaskExecutor(workers=2)}
+    configs = {"serial": SerialExecutor, "processes2": lambda: ProcessExecutor(workers=2),
+               "dask1": lambda: DaskExecutor(workers=1), "dask2": lambda: DaskExecutor(workers=2)}
     if args.scheduler:
         configs["external"] = lambda: DaskExecutor(address=args.scheduler)
     best = {k: (float("inf"), 0.0, {}) for k in configs}
@@ -171,6 +181,9 @@ def main() -> None:
         "dask_2_workers_points_per_s_per_core": n / t2 / 2,
         "speedup_2_workers": t1 / t2,
         "speedup_2_workers_over_in_process": t_serial / t2,
+        "processes_2_workers_points_per_s": n / best["processes2"][0],
+        "speedup_2_processes_over_in_process": t_serial / best["processes2"][0],
+        "parallel_efficiency_2_processes": best["processes2"][1] / (2 * best["processes2"][0]),
         # summed per-point compute time over (wall time x workers): the framework's own
         # parallel efficiency, apart from CPU contention on a shared machine
         "parallel_efficiency_2_workers": best["dask2"][1] / (2 * t2),

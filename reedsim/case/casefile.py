@@ -440,7 +440,21 @@ def _known_fluids() -> frozenset[str]:
     return frozenset(names)
 
 
+_TRUSTED_FLUIDS: frozenset[str] = frozenset()
+
+
+def trust_refrigerants(names) -> None:
+    """Accept the refrigerant ``names`` in this process without checking them against
+    CoolProp's fluid list (whose first reading imports CoolProp, 3-4 s): for a process that
+    loads only a case it knows, e.g. the kernel-compile child of ``reedsim run``, which
+    loads the embedded case."""
+    global _TRUSTED_FLUIDS
+    _TRUSTED_FLUIDS = _TRUSTED_FLUIDS | frozenset(str(n).upper() for n in names)
+
+
 def _check_refrigerant(source: str, name: str) -> None:
+    if name.upper() in _TRUSTED_FLUIDS:
+        return
     if name.upper() not in _known_fluids():
         raise _err(source, "operating_point.refrigerant",
                    f"unknown refrigerant {name!r} (expected a CoolProp fluid name such as "

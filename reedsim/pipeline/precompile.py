@@ -58,8 +58,7 @@ def compile_kernels() -> None:
     # the embedded case's refrigerant needs no check against CoolProp's fluid names here
     # (reading them imports CoolProp when the parent has not cached them yet): the names
     # the case itself gives are the known ones
-    fluids = case_fluids(casefile.default_case_text())
-    casefile._known_fluids = lambda: fluids
+    casefile.trust_refrigerants(case_fluids(casefile.default_case_text()))
     case = casemod.load().replace({"suction_heating.model": "effectiveness"})
     gas = _compile.compile_gas()
     try:

@@ -179,7 +179,12 @@ def test_the_child_takes_its_cases_refrigerant_as_known(monkeypatch):
     other = re.sub(r'(?m)^refrigerant = "R600a"', 'refrigerant = "R134a"', text)
     assert other != text and precompile.case_fluids(other) == {"R134A"}
     assert precompile.case_fluids("not toml [") == frozenset()
-    monkeypatch.setattr(casefile, "_known_fluids", casefile._known_fluids)  # restored after
+    monkeypatch.setattr(casefile, "_TRUSTED_FLUIDS", frozenset())  # restored after
     monkeypatch.setattr(casefile, "default_case_text", lambda: other)
+
+    def no_coolprop_list():
+        raise AssertionError("the compile child read CoolProp's fluid list")
+
+    monkeypatch.setattr(casefile, "_known_fluids", no_coolprop_list)
     precompile.compile_kernels()          # a fixed "R600A" raised CaseError here
-    assert casefile._known_fluids() == {"R134A"}
+    assert casefile._TRUSTED_FLUIDS == {"R134A"}

@@ -24,6 +24,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 
 from reedsim.studies import evaluate as ev
@@ -200,9 +201,18 @@ class ProcessExecutor:
 
             logger.info("starting %d local worker processes (%s)", self.n_workers,
                         _start_method())
-            self._pool = ProcessPoolExecutor(
+            pool = ProcessPoolExecutor(
                 max_workers=self.n_workers, initializer=_worker_init,
                 mp_context=multiprocessing.get_context(_start_method()))
+            with warnings.catch_warnings():
+                # Python >= 3.12 warns when a process with threads forks (numpy's BLAS
+                # pool, a progress bar's ticker): the workers only evaluate points and
+                # never take those threads' locks. With "fork" the pool starts all its
+                # workers at its first task, here.
+                warnings.filterwarnings("ignore", message=r".*fork\(\) may lead to deadlocks",
+                                        category=DeprecationWarning)
+                pool.submit(os.getpid).result()
+            self._pool = pool
         return self._pool
 
     def worker_pids(self) -> list[int]:

@@ -146,15 +146,29 @@ def _start_method() -> str:
     return "fork" if sys.platform.startswith("linux") else "spawn"
 
 
-def _worker_init() -> None:
+def _worker_init(parent_pid: int) -> None:
     """In a local worker process, once: leave Ctrl-C to the client (which stops the pool,
-    so an interrupted study prints no traceback per worker) and load the kernels when the
-    worker did not inherit them (``spawn``)."""
+    so an interrupted study prints no traceback per worker), exit when the client is gone,
+    and load the kernels when the worker did not inherit them (``spawn``)."""
     import signal
+    import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
+                     name="reedsim-parent-watch").start()
     if _start_method() != "fork":
         prepare_worker()
+
+
+def _exit_with_parent(parent_pid: int, interval_s: float = 1.0) -> None:
+    """A worker whose client was killed (SIGTERM, SIGKILL, a crash) would wait for tasks
+    forever: its copy of the task pipe keeps the pipe open. Exit within ``interval_s`` of
+    the client's end instead (the worker is then re-parented, ``getppid`` changes)."""
+    import time
+
+    while os.getppid() == parent_pid:
+        time.sleep(interval_s)
+    os._exit(1)
 
 
 class ProcessExecutor:
@@ -203,7 +217,7 @@ class ProcessExecutor:
                         _start_method())
             pool = ProcessPoolExecutor(
                 max_workers=self.n_workers, initializer=_worker_init,
-                mp_context=multiprocessing.get_context(_start_method()))
+                initargs=(os.getpid(),), mp_context=multiprocessing.get_context(_start_method()))
             with warnings.catch_warnings():
                 # Python >= 3.12 warns when a process with threads forks (numpy's BLAS
                 # pool, a progress bar's ticker): the workers only evaluate points and

@@ -12,6 +12,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -118,3 +122,31 @@ def test_process_pool_runs_the_pipeline_route(tmp_path):
     local = run_sweep(Study(case, route="pipeline", cache=ev.CacheSpec(enabled=False)), params)
     assert _rows(pooled) == _rows(local)
     assert len(list((tmp_path / "stages" / "modes").glob("*.npz"))) == 4  # 3 suction + 1
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_exit_when_the_study_process_is_killed():
+    """A study killed with SIGKILL cannot stop its pool; its workers, whose copy of the task
+    pipe keeps it open, must notice and exit (not wait for tasks forever)."""
+    code = ("import time; from reedsim.studies.execute import ProcessExecutor; "
+            "ex = ProcessExecutor(workers=2); ex._get_pool(); "
+            "print(*ex.worker_pids(), flush=True); time.sleep(60)")
+    with subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                          text=True) as proc:
+        pids = [int(p) for p in proc.stdout.readline().split()]
+        assert len(pids) == 2 and all(_alive(p) for p in pids)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in pids)
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie, dead but not yet reaped by init, counts as gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False

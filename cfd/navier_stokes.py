@@ -337,6 +337,18 @@ def _cold_solve(section, mesh, grad_div, retry_grad_div, retry_factor, setup):
             reynolds_number_failed=errors[-1].reynolds_number_failed) from None
 
 
+def _no_warm_start(old, grad_div) -> str:
+    """Why a lift is not started from the solution ``old`` of another lift ("" when it is): a
+    solution of the stronger grad-div retry solves another discrete problem (its far field
+    is penalised three times as strongly); the continuation in lift from it failed at its
+    first step at the next lift of the default discharge table, and the cold solve that
+    followed does not depend on that try, so it is started at once (docs/cfd.md "Warm
+    start")."""
+    if old.problem.grad_div not in (0.0, float(grad_div)):
+        return f"solved with grad-div {old.problem.grad_div:g}, this lift {float(grad_div):g}"
+    return ""
+
+
 def _warm_solve(section, warm_from, mesh, grad_div, setup):
     """Continuation in lift at the target Re from ``warm_from = (solution, lift_m)``: Newton
     from the transferred state at each lift step; the steps are chosen adaptively in log(h)
@@ -347,6 +359,11 @@ def _warm_solve(section, warm_from, mesh, grad_div, setup):
     old, h_old = warm_from
     h_new = float(section.lift_m)
     if not (old is not None and h_old > 0.0 and old.reynolds_number == setup.reynolds_number):
+        return None
+    why = _no_warm_start(old, grad_div)
+    if why:
+        logger.info("%s: no continuation in lift from %.4g mm (%s); solving cold", setup.where,
+                    h_old * 1e3, why)
         return None
     first, largest, smallest = (math.log(r) for r in WARM_LIFT_RATIO)
     target = math.log(h_new / h_old)

@@ -126,13 +126,15 @@ class NewtonOptions:
     """Tolerances of the nonlinear solve (non-dimensional)."""
 
     tolerance: float = 1e-9  # max-norm of the last velocity update (velocity scale 1)
-    step_tolerance: float = 1e-4  # the same on intermediate continuation steps
+    # the same on intermediate continuation steps (1e-4 until session 8; both reach the same
+    # state at every default lift, docs/cfd.md "Nonlinear solve")
+    step_tolerance: float = 1e-3
     max_iterations: int = 12  # per continuation step
     first_reynolds: float = 30.0  # first continuation step after Stokes (capped at the target)
     growth: float = 3.0  # largest Re ratio between continuation steps
-    min_ratio: float = 1.02  # give up when the step ratio falls below this
-    chord_contraction: float = 0.25  # reuse a factorisation while |r| falls at least this much
-    chord_steps: int = 8  # at most this many steps per factorisation
+    min_ratio: float = 1.1  # give up when the step ratio falls below this (3 halvings in log)
+    chord_contraction: float = 0.5  # reuse a factorisation while |r| falls at least this much
+    chord_steps: int = 12  # at most this many steps per factorisation
     linear_solver: str = "auto"  # cfd.navier_stokes_linear: "auto", "pardiso" or "superlu"
 
 

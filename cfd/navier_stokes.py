@@ -73,6 +73,9 @@ WARM_LIFT_RATIO = (1.15, 1.35, 1.04)
 WARM_MAX_FACTORISATIONS = 6
 #: failed lift steps after which a lift is solved cold (1: give up at the first failure)
 WARM_FAILURES = 1
+#: largest ratio of two lifts a continuation in lift spans (two lift steps, 1.15 x 1.15^1.5
+#: = 1.42); beyond it the lift is solved cold (docs/cfd.md "Warm start")
+WARM_MAX_LIFT_RATIO = 1.45
 WALL_TAGS = ("wall", "seat", "reed")
 SYMMETRY_TAGS = ("symmetry", "axis")
 
@@ -337,15 +340,24 @@ def _cold_solve(section, mesh, grad_div, retry_grad_div, retry_factor, setup):
             reynolds_number_failed=errors[-1].reynolds_number_failed) from None
 
 
-def _no_warm_start(old, grad_div) -> str:
-    """Why a lift is not started from the solution ``old`` of another lift ("" when it is): a
-    solution of the stronger grad-div retry solves another discrete problem (its far field
-    is penalised three times as strongly); the continuation in lift from it failed at its
-    first step at the next lift of the default discharge table, and the cold solve that
-    followed does not depend on that try, so it is started at once (docs/cfd.md "Warm
-    start")."""
+def _no_warm_start(old, h_old, h_new, grad_div) -> str:
+    """Why the lift ``h_new`` is not started from the solution ``old`` at ``h_old`` ("" when
+    it is), docs/cfd.md "Warm start":
+
+    - ``old`` was solved with the stronger grad-div retry: another discrete problem (its far
+      field is penalised three times as strongly); the continuation in lift from it failed
+      at its first step at the next lift of the default discharge table;
+    - the lifts differ by more than ``WARM_MAX_LIFT_RATIO`` (three lift steps or more): at
+      Re 500 such continuations (the second and third lifts of the default tables, ratios 2
+      and 1.5) failed, after up to 13 factorisations, or cost as much as the cold solve.
+
+    The cold solve that follows a failed try does not depend on it, so starting it at once
+    gives the same result."""
     if old.problem.grad_div not in (0.0, float(grad_div)):
         return f"solved with grad-div {old.problem.grad_div:g}, this lift {float(grad_div):g}"
+    ratio = max(h_new / h_old, h_old / h_new)
+    if ratio > WARM_MAX_LIFT_RATIO:
+        return f"lift ratio {ratio:.3g} > {WARM_MAX_LIFT_RATIO:g}"
     return ""
 
 
@@ -360,7 +372,7 @@ def _warm_solve(section, warm_from, mesh, grad_div, setup):
     h_new = float(section.lift_m)
     if not (old is not None and h_old > 0.0 and old.reynolds_number == setup.reynolds_number):
         return None
-    why = _no_warm_start(old, grad_div)
+    why = _no_warm_start(old, h_old, h_new, grad_div)
     if why:
         logger.info("%s: no continuation in lift from %.4g mm (%s); solving cold", setup.where,
                     h_old * 1e3, why)

@@ -88,6 +88,41 @@ def test_warm_start_gives_the_cold_solution_with_fewer_factorisations():
 
 
 @pytest.mark.slow
+def test_no_continuation_in_lift_from_a_solution_of_the_grad_div_retry():
+    """A lift is not warm-started from a solution of the stronger grad-div retry (another
+    discrete problem: at the next default discharge lift that warm start failed at its first
+    step, then the lift was solved cold anyway). At Re 20 on the coarse mesh the warm start
+    from the same lift with the default coefficient converges in one lift step (the control),
+    the one from a coefficient-3 solution is refused and the lift solved cold: the same
+    result as the cold solve, bit for bit."""
+    sec, lower = _section(0.1), _section(0.09)
+    kw = dict(reynolds_number=20.0, mesh=COARSE, keep_solution=True, retry_factor=1.0)
+    same = solve_section(lower, **kw)
+    retry = solve_section(lower, grad_div=3.0, **kw)
+    control = solve_section(sec, warm_from=(same.solution, same.lift_m), **kw)
+    assert control.warm_start_from_lift_m == same.lift_m and control.lift_steps >= 1
+    refused = solve_section(sec, warm_from=(retry.solution, retry.lift_m), **kw)
+    cold = solve_section(sec, **kw)
+    assert refused.warm_start_from_lift_m is None and refused.lift_steps == 0
+    assert refused.effective_flow_area_m2 == cold.effective_flow_area_m2
+    assert refused.effective_force_area_m2 == cold.effective_force_area_m2
+
+
+def test_no_continuation_in_lift_over_a_large_lift_ratio():
+    """A lift more than WARM_MAX_LIFT_RATIO times (or less than its inverse) the lift it
+    would start from is solved cold, without a try (checked before any mesh is made)."""
+    from cfd import navier_stokes as ns
+
+    old = solve_section(_section(0.05), reynolds_number=20.0, mesh=COARSE, keep_solution=True,
+                        retry_factor=1.0).solution
+    far = 0.05 * D * 1.01 * ns.WARM_MAX_LIFT_RATIO
+    assert "lift ratio" in ns._no_warm_start(old, 0.05 * D, far, ns.GRAD_DIV)
+    assert "lift ratio" in ns._no_warm_start(old, far, 0.05 * D, ns.GRAD_DIV)
+    assert ns._no_warm_start(old, 0.05 * D, 0.05 * D * 0.99 * ns.WARM_MAX_LIFT_RATIO,
+                             ns.GRAD_DIV) == ""
+
+
+@pytest.mark.slow
 def test_sequence_does_not_depend_on_the_order_of_the_sections():
     """The solves run from the smallest lift up whatever the order given: bit-identical."""
     sections = [_section(0.06), _section(0.1), _section(0.08)]
@@ -106,7 +141,7 @@ def test_sequence_does_not_depend_on_the_order_of_the_sections():
 @pytest.mark.slow
 def test_table_with_two_workers_equals_one_worker_within_the_solver_tolerance():
     kw = dict(port_diameter_m=D, reed_width_m=W, seat_land_width_m=S, section="axisymmetric",
-              reynolds_number=100.0, lifts_m=[0.0, 0.04 * D, 0.06 * D, 0.08 * D, 0.1 * D],
+              reynolds_number=100.0, lifts_m=[0.0, 0.045 * D, 0.06 * D, 0.08 * D, 0.1 * D],
               mesh_resolution=0.5, fields=False)
     one = flow_table("navier_stokes", workers=1, **kw)
     two = flow_table("navier_stokes", workers=2, **kw)
@@ -115,7 +150,9 @@ def test_table_with_two_workers_equals_one_worker_within_the_solver_tolerance():
     np.testing.assert_allclose(two.effective_force_area_m2, one.effective_force_area_m2,
                                rtol=SAME_SOLUTION_RTOL, atol=0)
     cold = [i["warm_start_from_lift_m"] is None for i in two.info]
-    assert sum(cold) == 2  # one run of neighbouring lifts per worker, each starts cold
+    # one run of neighbouring lifts per worker, each starts cold (the lifts are at most
+    # WARM_MAX_LIFT_RATIO apart, so no other lift is solved cold)
+    assert sum(cold) == 2
 
 
 @pytest.mark.slow

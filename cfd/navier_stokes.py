@@ -346,7 +346,8 @@ def _no_warm_start(old, h_old, h_new, grad_div) -> str:
 
     - ``old`` was solved with the stronger grad-div retry: another discrete problem (its far
       field is penalised three times as strongly); the continuation in lift from it failed
-      at its first step at the next lift of the default discharge table;
+      at its second lift step (11 factorisations) at the next lift of the default discharge
+      table;
     - the lifts differ by more than ``WARM_MAX_LIFT_RATIO`` (three lift steps or more): at
       Re 500 such continuations (the second and third lifts of the default tables, ratios 2
       and 1.5) failed, after up to 13 factorisations, or cost as much as the cold solve.

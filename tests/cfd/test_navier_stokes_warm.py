@@ -90,7 +90,7 @@ def test_warm_start_gives_the_cold_solution_with_fewer_factorisations():
 @pytest.mark.slow
 def test_no_continuation_in_lift_from_a_solution_of_the_grad_div_retry():
     """A lift is not warm-started from a solution of the stronger grad-div retry (another
-    discrete problem: at the next default discharge lift that warm start failed at its first
+    discrete problem: at the next default discharge lift that warm start failed at its second
     step, then the lift was solved cold anyway). At Re 20 on the coarse mesh the warm start
     from the same lift with the default coefficient converges in one lift step (the control),
     the one from a coefficient-3 solution is refused and the lift solved cold: the same

@@ -132,7 +132,9 @@ class NewtonOptions:
     max_iterations: int = 12  # per continuation step
     first_reynolds: float = 30.0  # first continuation step after Stokes (capped at the target)
     growth: float = 3.0  # largest Re ratio between continuation steps
-    min_ratio: float = 1.1  # give up when the step ratio falls below this (3 halvings in log)
+    # give up when the step ratio falls below this (1.1 was tried in session 8: it lost the
+    # ratio-1.071 step that discharge h/Rp 0.08 needs; docs/cfd.md "Time per lift")
+    min_ratio: float = 1.02
     chord_contraction: float = 0.5  # reuse a factorisation while |r| falls at least this much
     chord_steps: int = 12  # at most this many steps per factorisation
     linear_solver: str = "auto"  # cfd.navier_stokes_linear: "auto", "pardiso" or "superlu"

@@ -228,6 +228,11 @@ MUTATIONS: tuple[Mutation, ...] = (
              "out[:, 1, :, 1] += c1", "out[:, 1, :, 0] += c1",
              "Newton Jacobian: the (u . grad) du term of the second velocity component put in "
              "the wrong block", ("tests/cfd/test_navier_stokes_core.py",)),
+    Mutation("ns_warm_lift_ratio_rule", "cfd/navier_stokes.py",
+             "    if ratio > WARM_MAX_LIFT_RATIO:", "    if ratio > 2.0 * WARM_MAX_LIFT_RATIO:",
+             "continuation in lift started across lift ratios up to 2.9 (the failed or as-dear "
+             "warm starts of the second and third default table lifts come back)",
+             ("tests/cfd/test_navier_stokes_warm.py",)),
     Mutation("gap_mach_flux_exponent", "cfd/compressible.py",
              "* (1.0 + 0.5 * (k - 1.0) * mach * mach) ** (-(k + 1.0) / (2.0 * (k - 1.0))))",
              "* (1.0 + 0.5 * (k - 1.0) * mach * mach) ** (-(k + 1.0) / (2.0 * k)))",

@@ -11,11 +11,12 @@ scheduler threads are this process's too; ``serial_process_cpu_s`` has them, wit
 ``revolutions_per_point``); speed-ups are wall-time ratios
 of the same sweep in the same run. ``--check`` exits 1 when a checked figure is more than
 2x off its target (``ratio > 2``); figures marked ``"checked": false`` are reported only (the
-ones not met within 2x yet: docs/pipeline.md "Performance"). Timings are checked only when
-the machine was not busy (1-minute load average below the core count at the start and
-before the sweeps): beside other jobs even CPU times grow by half, and two workers cannot
-have two cores. The sweep tables (in-process, two local workers, external scheduler) must be
-identical and have no failed point, always.
+external scheduler, whose workers someone else configures, and the whole sweep command:
+docs/pipeline.md "Performance"). Timings are checked only when the machine was not busy
+(1-minute load average below the core count at the start and before the sweeps): beside
+other jobs even CPU times grow by half, and two workers cannot have two cores. The sweep
+tables (in-process, two local workers, external scheduler) must be identical and have no
+failed point, always.
 
 ``--quick`` (CI): 100 sweep points, 2 repeats, no empty-cache or first-run ``reedsim run``.
 The first run (empty numba cache, property cache and stage cache; an editable install, not
@@ -69,9 +70,14 @@ TARGETS = {  # figure: (target, direction, unit, checked in CI)
     "run_first_after_install_cpu_s": (20.0, "max", "s", True),
     "run_first_after_install_wall_s": (20.0, "max", "s", True),
     "run_empty_cache_peak_memory_gb": (0.4, "max", "GB", True),
-    "sweep_1_worker_points_per_cpu_s": (60.0, "min", "points/s", False),
-    # a quick sweep is too short for two workers to pay for their start-up: 0.5-0.9x today
-    "sweep_2_workers_speedup": (1.8, "min", "x", False),
+    # session 8, quiet machine: 65.8-72.6 (400 points); checked since: the 2x rule fails it
+    # below 30
+    "sweep_1_worker_points_per_cpu_s": (60.0, "min", "points/s", True),
+    # local worker processes forked warm (session 8): 1.84-1.89x on 400 points, 1.82x on the
+    # quick 100 (a LocalCluster gave 0.5-0.9x there); fails below 0.9x
+    "sweep_2_workers_speedup": (1.8, "min", "x", True),
+    # 1.68-1.78x on 400 points (session 8); reported only: the external workers' settings
+    # are whoever started them's
     "sweep_external_scheduler_speedup": (1.7, "min", "x", False),
     # the whole `reedsim sweep` command, 1 against 2 workers: its start-up (imports,
     # CoolProp's 3-4 s fluid library, the reference point) runs once, on one core

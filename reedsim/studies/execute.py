@@ -197,6 +197,7 @@ class ProcessExecutor:
         self.points_per_task = max(1, int(points_per_task))
         self.n_workers = max(1, int(workers or os.cpu_count() or 1))
         self._pool = None
+        self._broken = "a worker process died"   # why, once the pool has broken
 
     @property
     def workers(self) -> int:
@@ -270,8 +271,16 @@ class ProcessExecutor:
                         if n is not None and out.status == "ok":
                             warm[n] = out.warm   # only the state travels to the worker
                         on_done(out)
-                    if n is not None and queues[n]:
+                    if n is None or not queues[n]:
+                        continue
+                    if self._pool is pool:
                         submit(n, queues[n].pop(0), warm[n])
+                    else:   # the pool broke: the chain's other points fail with it
+                        why = self._broken
+                        for rest in queues[n]:
+                            for t in rest:
+                                on_done(ev.Outcome(t.key, t.index, t.point, "error", error=why))
+                        queues[n] = []
         except BaseException:
             for fut in pending:
                 fut.cancel()
@@ -284,8 +293,10 @@ class ProcessExecutor:
         try:
             return fut.result()
         except BrokenProcessPool as exc:
-            self._stop(kill=True)   # unusable now; the next run starts a new one
-            why = f"a worker process died ({exc})"
+            if self._pool is not None:
+                self._broken = f"a worker process died ({exc})"
+                self._stop(kill=True)   # unusable now; the next run starts a new one
+            why = self._broken
         except Exception as exc:  # noqa: BLE001 - an unpicklable task or result: record, go on
             why = f"{type(exc).__name__}: {exc}"
         return [ev.Outcome(t.key, t.index, t.point, "error", error=why) for t in chunk]

@@ -150,3 +150,26 @@ def _alive(pid: int) -> bool:
             return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+def _dies_at_mass_ratio_1_4(task, start):
+    if abs(task.point.get("suction_valve.mass_ratio", 0.0) - 1.4) < 1e-9:
+        os._exit(3)
+    return _CYCLE(task, start)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the forked workers inherit the patch")
+def test_a_dead_worker_in_a_chain_fails_the_rest_of_its_chains(monkeypatch):
+    """Chains of one point per task: after a worker dies, the next task of a chain is never
+    submitted to the broken pool; every point not returned fails with the reason, the study
+    itself does not raise."""
+    monkeypatch.setitem(ev.EVALUATORS, "cycle", _dies_at_mass_ratio_1_4)
+    points = [{"suction_valve.mass_ratio": m} for m in (1.0, 1.1, 1.2, 1.3, 1.4, 1.5)]
+    with ProcessExecutor(workers=2, points_per_task=1) as ex:
+        outs = Study(casemod.load(), executor=ex).evaluate(points, chains=[[0, 1, 2],
+                                                                           [3, 4, 5]])
+    status = [o.status for o in outs]
+    assert status[3] == "ok" and status[4] == "error" and status[5] == "error"
+    failed = [o for o in outs if o.status != "ok"]
+    assert all("worker process died" in o.error for o in failed)

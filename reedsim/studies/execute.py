@@ -437,6 +437,6 @@ def make_executor(*, workers: int | None = None, scheduler: str | None = None):
     ``workers`` (default: one per core) local worker processes (:class:`ProcessExecutor`)."""
     if scheduler is not None:
         return DaskExecutor(address=scheduler)
-    if workers == 1:
+    if (workers or os.cpu_count() or 1) == 1:   # one core: no pool to feed
         return SerialExecutor()
     return ProcessExecutor(workers=workers)

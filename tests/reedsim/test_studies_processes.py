@@ -33,8 +33,12 @@ def _rows(table):
     return [json.dumps(o.row, sort_keys=True) for o in table.outcomes]
 
 
-def test_workers_option_picks_the_local_process_pool():
+def test_workers_option_picks_the_local_process_pool(monkeypatch):
     assert isinstance(make_executor(workers=1), SerialExecutor)
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    assert isinstance(make_executor(), SerialExecutor)   # the default on one core
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    assert make_executor().workers == 4
     ex = make_executor(workers=3)
     assert isinstance(ex, ProcessExecutor) and ex.workers == 3 and not ex.in_process
     assert ex.worker_pids() == []   # no pool before the first batch of tasks

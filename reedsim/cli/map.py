@@ -5,7 +5,8 @@ figures at every operating point, run in parallel like ``reedsim sweep`` (local 
 ``--workers``, ``--scheduler``). ``--points`` reads a measured-map CSV (docs/calibration.md):
 measured values are shown beside the predictions with their error. ``--grid`` takes
 evaporating (``te``) and condensing (``tc``) temperatures in C and speeds (``rpm``), each
-``START:STOP:N`` or ``V1,V2,...``, e.g. ``--grid "te=-35:0:8;tc=35,45,55;rpm=1000,2000"``.
+``START:STOP:N``, ``V1,V2,...`` or one value, e.g.
+``--grid "te=-35:0:8;tc=35,45,55;rpm=1000,2000"``.
 ``--out DIR`` writes ``map.csv``, ``map.json`` and ``map.png``.
 """
 
@@ -45,7 +46,7 @@ def add_arguments(parser) -> None:
 
 def parse_grid(text: str):
     """``te=..;tc=..[;rpm=..]`` -> (evaporating C, condensing C, rpm or None)."""
-    from reedsim.studies.parameters import StudyError, parse_sweep
+    from reedsim.studies.parameters import StudyError, parse_values
 
     values = {}
     for part in filter(None, (p.strip() for p in text.split(";"))):
@@ -53,9 +54,7 @@ def parse_grid(text: str):
         key = key.strip()
         if key not in _GRID_KEYS:
             raise StudyError(f"--grid {text!r}: unknown key {key!r} (expected te, tc, rpm)")
-        # parse_sweep checks the range syntax against a numeric case key
-        p = parse_sweep(f"operating_point.speed_hz={rng}")
-        values[key] = list(p.values)
+        values[key] = list(parse_values(rng, f"--grid {text!r}, {key}"))
     if "te" not in values or "tc" not in values:
         raise StudyError(f"--grid {text!r}: give te=... and tc=... (temperatures in C)")
     return values["te"], values["tc"], values.get("rpm")

@@ -29,7 +29,7 @@ def add_arguments(parser) -> None:
     add_case_argument(parser)
     parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
                         help="a swept key: N evenly spaced values from START to STOP, or "
-                             "KEY=V1,V2,... (repeat for a grid)")
+                             "KEY=V1,V2,... or KEY=V (repeat for a grid)")
     parser.add_argument("--study", metavar="FILE", default=None,
                         help="compare the designs of a study file (no CASE or --vary)")
     parser.add_argument("--out", metavar="DIR", default=None,

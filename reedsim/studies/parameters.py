@@ -93,30 +93,40 @@ def _split(text: str, flag: str) -> tuple[str, list[str]]:
     return key, parts
 
 
-def parse_sweep(text: str) -> Parameter:
-    """``KEY=START:STOP:N`` (N >= 1 points, evenly spaced) or ``KEY=V1,V2,...`` (listed)."""
-    key, _, rng = text.partition("=")
-    if "," in rng:
-        key = key.strip()
-        check_key(key)
+def parse_values(rng: str, what: str) -> tuple[float, ...]:
+    """``START:STOP:N`` (N >= 1 evenly spaced values), ``V1,V2,...`` or one value ``V`` ->
+    the values; an error names ``what`` (the flag and the text the user gave)."""
+    rng = rng.strip()
+    if "," in rng or ":" not in rng:   # listed values, or one value
         vals = []
         for p in rng.split(","):
             if not re.fullmatch(_NUMBER, p.strip()):
-                raise StudyError(f"--vary {text!r}: {p.strip()!r} is not a number")
+                raise StudyError(f"{what}: {p.strip()!r} is not a number")
             vals.append(float(p))
-        return _finish(Parameter(key, tuple(vals)), text)
-    key, parts = _split(text, "--vary")
-    check_key(key)
+        return tuple(vals)
+    parts = [p.strip() for p in rng.split(":")]
+    for p in parts:
+        if not re.fullmatch(_NUMBER, p):
+            raise StudyError(f"{what}: {p!r} is not a number")
     if len(parts) != 3:
-        raise StudyError(f"--vary {text!r}: expected KEY=START:STOP:N")
+        raise StudyError(f"{what}: expected START:STOP:N, V1,V2,... or one value")
     start, stop, n = float(parts[0]), float(parts[1]), float(parts[2])
     if n != int(n) or n < 1:
-        raise StudyError(f"--vary {text!r}: empty range (N = {parts[2]}, expected an integer "
-                         ">= 1)")
+        raise StudyError(f"{what}: empty range (N = {parts[2]}, expected an integer >= 1)")
     if int(n) > 1 and start == stop:
-        raise StudyError(f"--vary {text!r}: empty range (START = STOP with N > 1)")
-    values = tuple(float(f"{v:.12g}") for v in np.linspace(start, stop, int(n)))
-    return _finish(Parameter(key, values), text)
+        raise StudyError(f"{what}: empty range (START = STOP with N > 1)")
+    return tuple(float(f"{v:.12g}") for v in np.linspace(start, stop, int(n)))
+
+
+def parse_sweep(text: str) -> Parameter:
+    """``KEY=START:STOP:N`` (N >= 1 points, evenly spaced), ``KEY=V1,V2,...`` (listed) or
+    ``KEY=V`` (one value)."""
+    key, sep, rng = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise StudyError(f"--vary {text!r}: expected KEY=START:STOP:N or KEY=V1,V2,...")
+    check_key(key)
+    return _finish(Parameter(key, parse_values(rng, f"--vary {text!r}")), text)
 
 
 def _finish(p: Parameter, text: str) -> Parameter:

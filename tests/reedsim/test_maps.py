@@ -56,6 +56,20 @@ def test_grid_points_and_a_bad_grid():
         grid([50], [45])
 
 
+def test_grid_text_takes_ranges_lists_and_one_value_and_names_its_own_errors():
+    from reedsim.cli.map import parse_grid
+    from reedsim.studies.parameters import StudyError
+
+    assert parse_grid("te=-23.3;tc=45,55;rpm=1800:3000:3") == (
+        [-23.3], [45.0, 55.0], [1800.0, 2400.0, 3000.0])
+    for text, words in (("te=-23.3;tc=abc", "--grid 'te=-23.3;tc=abc', tc: 'abc' is not"),
+                        ("te=1:2;tc=3", "te: expected START:STOP:N"),
+                        ("te=1:1:3;tc=2", "te: empty range")):
+        with pytest.raises(StudyError) as err:
+            parse_grid(text)
+        assert words in str(err.value) and "--vary" not in str(err.value)
+
+
 def test_map_command_shows_measured_values_beside_predictions(tmp_path):
     """Two speeds at the default case's point (one property table): the table has the
     prediction, the measured value and (model - measured) / measured."""

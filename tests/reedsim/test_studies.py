@@ -273,6 +273,13 @@ def test_bad_sweep_ranges_are_clear_errors(text, words):
         parse_sweep(text)
 
 
+def test_one_swept_value_is_a_list_of_one():
+    assert parse_sweep("suction_valve.reed.thickness_m=2e-4").values == (2e-4,)
+    assert parse_sweep("solver.max_cycles=40").values == (40,)
+    with pytest.raises(StudyError, match="KEY=START:STOP:N"):
+        parse_sweep("suction_valve.reed.thickness_m")
+
+
 def test_bad_bounds_constraints_and_values_are_clear_errors(case):
     with pytest.raises(StudyError, match="empty range"):
         parse_bounds("suction_valve.mass_ratio=2:1")

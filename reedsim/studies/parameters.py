@@ -81,16 +81,21 @@ def check_key(key: str) -> None:
         raise StudyError(f"--vary {key}: not a numeric key (it is {spec.kind.__name__})")
 
 
+def _numbers(rng: str, sep: str, what: str) -> list[str]:
+    """``rng`` cut at ``sep``, each piece checked to be a number (an error names ``what``)."""
+    parts = [p.strip() for p in rng.split(sep)]
+    for p in parts:
+        if not re.fullmatch(_NUMBER, p):
+            raise StudyError(f"{what}: {p!r} is not a number")
+    return parts
+
+
 def _split(text: str, flag: str) -> tuple[str, list[str]]:
     key, sep, rng = text.partition("=")
     key = key.strip()
     if not sep or not key:
         raise StudyError(f"{flag} {text!r}: expected KEY=RANGE")
-    parts = [p.strip() for p in rng.split(":")]
-    for p in parts:
-        if not re.fullmatch(_NUMBER, p):
-            raise StudyError(f"{flag} {text!r}: {p!r} is not a number")
-    return key, parts
+    return key, _numbers(rng, ":", f"{flag} {text!r}")
 
 
 def parse_values(rng: str, what: str) -> tuple[float, ...]:
@@ -98,16 +103,8 @@ def parse_values(rng: str, what: str) -> tuple[float, ...]:
     the values; an error names ``what`` (the flag and the text the user gave)."""
     rng = rng.strip()
     if "," in rng or ":" not in rng:   # listed values, or one value
-        vals = []
-        for p in rng.split(","):
-            if not re.fullmatch(_NUMBER, p.strip()):
-                raise StudyError(f"{what}: {p.strip()!r} is not a number")
-            vals.append(float(p))
-        return tuple(vals)
-    parts = [p.strip() for p in rng.split(":")]
-    for p in parts:
-        if not re.fullmatch(_NUMBER, p):
-            raise StudyError(f"{what}: {p!r} is not a number")
+        return tuple(float(p) for p in _numbers(rng, ",", what))
+    parts = _numbers(rng, ":", what)
     if len(parts) != 3:
         raise StudyError(f"{what}: expected START:STOP:N, V1,V2,... or one value")
     start, stop, n = float(parts[0]), float(parts[1]), float(parts[2])

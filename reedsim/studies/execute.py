@@ -123,19 +123,26 @@ CLUSTER_CONFIG = {
 }
 
 
-def prepare_worker() -> bool:
+def prepare_worker(coolprop: bool = True) -> bool:
     """On a worker, before its first point: load the cycle's compiled kernels (numba's
-    cache) and CoolProp, 3-5 s of CPU that a worker would otherwise spend inside its first
-    task (:meth:`DaskExecutor.run` runs it on every worker at once, the first time). False
-    when an import fails: the points then fail with their own error, in the table."""
+    cache) and, with ``coolprop``, CoolProp: 3-5 s of CPU that a worker would otherwise spend
+    inside its first task (:meth:`DaskExecutor.run` runs it on every worker at once, the
+    first time). False when an import fails: the points then fail with their own error, in
+    the table."""
     try:
-        from CoolProp import CoolProp  # noqa: F401
+        if coolprop:
+            from CoolProp import CoolProp  # noqa: F401
 
         import rom._gas  # noqa: F401
         import rom._kernels  # noqa: F401
     except ImportError:
         return False
     return True
+
+
+def _failed(chunk: Sequence[ev.PointTask], why: str) -> list[ev.Outcome]:
+    """The outcomes of points that did not run (their task failed) for the reason ``why``."""
+    return [ev.Outcome(t.key, t.index, t.point, "error", error=why) for t in chunk]
 
 
 def _start_method() -> str:
@@ -211,8 +218,7 @@ class ProcessExecutor:
             if _start_method() == "fork":
                 # the compiled kernels once here, not once per worker (CoolProp only when
                 # this process has loaded it: an ideal-gas study never needs it)
-                import rom._gas  # noqa: F401
-                import rom._kernels  # noqa: F401
+                prepare_worker(coolprop=False)
 
             logger.info("starting %d local worker processes (%s)", self.n_workers,
                         _start_method())
@@ -277,9 +283,8 @@ class ProcessExecutor:
                         submit(n, queues[n].pop(0), warm[n])
                     else:   # the pool broke: the chain's other points fail with it
                         why = self._broken
-                        for rest in queues[n]:
-                            for t in rest:
-                                on_done(ev.Outcome(t.key, t.index, t.point, "error", error=why))
+                        for out in _failed([t for rest in queues[n] for t in rest], why):
+                            on_done(out)
                         queues[n] = []
         except BaseException:
             for fut in pending:
@@ -299,7 +304,7 @@ class ProcessExecutor:
             why = self._broken
         except Exception as exc:  # noqa: BLE001 - an unpicklable task or result: record, go on
             why = f"{type(exc).__name__}: {exc}"
-        return [ev.Outcome(t.key, t.index, t.point, "error", error=why) for t in chunk]
+        return _failed(chunk, why)
 
     def _stop(self, *, kill: bool) -> None:
         pool, self._pool = self._pool, None
@@ -428,8 +433,7 @@ def _results(fut, chunk: list[ev.PointTask]) -> list[ev.Outcome]:
     try:
         return fut.result()
     except Exception as exc:  # a lost worker or an unpicklable result: record, go on
-        return [ev.Outcome(t.key, t.index, t.point, "error",
-                           error=f"{type(exc).__name__}: {exc}") for t in chunk]
+        return _failed(chunk, f"{type(exc).__name__}: {exc}")
 
 
 def make_executor(*, workers: int | None = None, scheduler: str | None = None):

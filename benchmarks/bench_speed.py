@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -155,12 +156,17 @@ def command_figures(repeats: int, quick: bool) -> dict:
     return fig
 
 
+def _sweep_vary(n: int) -> list[str]:
+    """The ``--vary`` texts of the benchmark's ratio grid of about ``n`` points."""
+    a = max(2, int(round(n ** 0.5)))
+    return [f"suction_valve.mass_ratio=0.8:1.6:{a}",
+            f"discharge_valve.stiffness_ratio=0.8:2.0:{max(2, n // a)}"]
+
+
 def _sweep_params(n: int):
     from reedsim.studies.parameters import parse_sweep
 
-    a = max(2, int(round(n ** 0.5)))
-    return [parse_sweep(f"suction_valve.mass_ratio=0.8:1.6:{a}"),
-            parse_sweep(f"discharge_valve.stiffness_ratio=0.8:2.0:{max(2, n // a)}")]
+    return [parse_sweep(v) for v in _sweep_vary(n)]
 
 
 def _table_text(table) -> str:
@@ -252,9 +258,7 @@ def cli_sweep_figures(points: int, repeats: int) -> dict:
     """The same sweep as a user runs it, ``reedsim sweep --workers 1`` against
     ``--workers 2``: wall time of the whole command (start-up, the reference point, the
     points, the study folder and its HTML report, no figures), min over ``repeats``."""
-    a = max(2, int(round(points ** 0.5)))
-    vary = ["--vary", f"suction_valve.mass_ratio=0.8:1.6:{a}",
-            "--vary", f"discharge_valve.stiffness_ratio=0.8:2.0:{max(2, points // a)}"]
+    vary = [arg for v in _sweep_vary(points) for arg in ("--vary", v)]
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeats):
@@ -265,7 +269,7 @@ def cli_sweep_figures(points: int, repeats: int) -> dict:
                 key = f"workers_{w}"
                 if key not in out or r["wall_s"] < out[key]["wall_s"]:
                     out[key] = {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"]}
-    out["points"] = a * max(2, points // a)
+    out["points"] = math.prod(len(p.values) for p in _sweep_params(points))
     out["speedup"] = out["workers_1"]["wall_s"] / out["workers_2"]["wall_s"]
     return out
 
